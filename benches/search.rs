@@ -2,9 +2,9 @@
 //! (5–80 km/h) × 1501 frequencies, refined, on all cores; and with a 4-position envelope.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use sleeper_spacing::model::Model;
-use sleeper_spacing::objective::{Envelope, Evaluator};
-use sleeper_spacing::search::sweep;
+use sleeper_spacing::design::objective::{Envelope, Evaluator};
+use sleeper_spacing::design::search::sweep;
+use sleeper_spacing::physics::model::Model;
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {

@@ -7,9 +7,9 @@
 //! - `psd_curve_modal_1501`: the same curve with the paper's modal method, 2N modes.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use sleeper_spacing::coupled::{Coupled, TrackMethod};
-use sleeper_spacing::model::Model;
-use sleeper_spacing::track::{Factored, Track};
+use sleeper_spacing::physics::coupled::{Coupled, TrackMethod};
+use sleeper_spacing::physics::model::Model;
+use sleeper_spacing::physics::track::{Factored, Track};
 use sleeper_spacing::C64;
 use std::hint::black_box;
 

@@ -1,4 +1,6 @@
 //! Typed errors of the library. Every variant says which field, which rule, and what was given.
+//!
+//! The bottom of the module graph: every layer imports it and it imports none of them.
 
 use thiserror::Error;
 
@@ -29,13 +31,38 @@ impl InvalidInput {
     }
 }
 
+/// A spectrum that broke a rule, or a user CSV table that could not be read.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SpectrumError {
+    /// A parameter broke a rule. Displays as `"{field}: {rule}, got {given}"`, e.g.
+    /// `irregularity.a: must be finite and > 0, got -1`.
+    #[error("{field}: {rule}, got {given}")]
+    Invalid {
+        /// Dotted path of the field, e.g. `irregularity.bands[3].wavelength_m`.
+        field: String,
+        /// The rule it broke.
+        rule: String,
+        /// The value given.
+        given: String,
+    },
+    /// A line of a user CSV table ([`crate::physics::spectra::parse_table_csv`]) could not be used. Displays as
+    /// `"table CSV line {line}: {problem}"`.
+    #[error("table CSV line {line}: {problem}")]
+    Csv {
+        /// 1-based line number in the text.
+        line: usize,
+        /// What is wrong, with the offending text.
+        problem: String,
+    },
+}
+
 /// Errors of the physics core.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum Error {
     #[error(transparent)]
     Invalid(#[from] InvalidInput),
     #[error(transparent)]
-    Spectrum(#[from] crate::spectra::SpectrumError),
+    Spectrum(#[from] SpectrumError),
     /// A file could not be written or read (batch runs).
     #[error("{what} '{path}': {detail}")]
     Io {

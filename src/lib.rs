@@ -4,43 +4,76 @@
 //! spacing (after Zou, Wen & Sun, *Study on the urban rail transit sleeper spacing considering
 //! vehicle system*; conventions fixed by `shared/MODEL.md`).
 //!
-//! Code map (see `ARCHITECTURE.md`):
-//! - [`model`]: plain serde parameter data (paper Table 1 defaults), validation.
-//! - [`beam`]: exact Euler–Bernoulli and Timoshenko segment dynamic stiffness, transfer
-//!   matrices, and the static elements they tend to.
-//! - [`track`]: exact receptance of a rail on discrete supports (block-tridiagonal solve).
-//! - [`periodic`]: Floquet waves of a support bay, semi-infinite periodic track ends.
-//! - [`modal`]: the paper's modal-superposition method, for cross-checks and benches.
-//! - [`vehicle`]: 10-DOF half vehicle and its wheelset receptance.
-//! - [`contact`]: linearised Hertz contact stiffness.
-//! - [`coupled`]: the wheel–rail coupled solve, transfers and rail PSD.
-//! - [`spectra`]: irregularity spectra.
-//! - [`study`]: TOML study files → validated model (the only I/O-free parser; file reading
-//!   happens in the CLI).
+//! ## Layers (see `ARCHITECTURE.md`)
+//!
+//! Imports run one way, down this list: a module never imports one above it.
+//!
+//! - [`cli`]: the `sleeper` command line (clap); the only module that reads study files and
+//!   writes to stdout.
+//! - [`study`]: study files and what is done with them.
+//!   - [`study::spec`]: TOML study text → validated `ResolvedStudy` (no I/O).
+//!   - [`study::batch`]: cases (line type × count), atomic case files, resume, shards, merge;
+//!     the one place that writes report files.
+//!   - [`study::analysis`]: what a finished study concludes (ranking, refinement, decay
+//!     verification, recommendation) as a plain value.
+//!   - [`study::results`]: the types batch, analysis and rendering share.
+//!   - [`study::report`]: rendering that value to Markdown, CSV, JSON and SVG (pure;
+//!     [`study::report::plot`] is the dependency-free SVG chart renderer).
+//! - [`design`]: the design layer over the physics.
+//!   - [`design::objective`]: `Envelope` and `Evaluator`, the worst case of a statistic over
+//!     speeds × loads × positions for one design.
+//!   - [`design::search`]: the parallel sweep of counts, ranking, argmin refinement.
+//!   - [`design::decay`]: EN 15461 track decay rates and the paper's eq. 9.
+//! - [`physics`]: one track and one vehicle.
+//!   - [`physics::model`]: plain serde parameter data (paper Table 1 defaults), validation.
+//!   - [`physics::beam`]: exact Euler–Bernoulli and Timoshenko segment dynamic stiffness.
+//!   - [`physics::track`]: exact receptance of a rail on discrete supports.
+//!   - [`physics::periodic`]: Floquet waves of a bay, semi-infinite periodic ends.
+//!   - [`physics::modal`]: the paper's modal-superposition method (cross-check).
+//!   - [`physics::vehicle`]: the 10-DOF half vehicle and its wheelset receptance.
+//!   - [`physics::contact`]: linearised Hertz contact.
+//!   - [`physics::coupled`]: the wheel–rail coupled solve, transfers and rail PSD.
+//!   - [`physics::spectra`]: irregularity spectra.
+//! - [`error`]: typed errors; the bottom, imported by every layer.
+//!
+//! ## Using the library directly
+//!
+//! Model → evaluator → sweep → ranking: the worst-case rail PSD peak of three sleeper counts
+//! over two speeds and the empty car, ranked (ties go to fewer sleepers).
+//!
+//! ```
+//! use sleeper_spacing::design::objective::{Envelope, Evaluator};
+//! use sleeper_spacing::design::search::sweep;
+//! use sleeper_spacing::physics::model::Model;
+//!
+//! # fn main() -> Result<(), sleeper_spacing::error::Error> {
+//! let model = Model::default(); // the paper's Table 1, MODEL.md defaults
+//! let envelope = Envelope {
+//!     speeds_kmh: vec![40.0, 80.0],
+//!     loads: vec!["AW0".into()],
+//!     df_hz: 5.0,
+//!     ..Envelope::default()
+//! };
+//! let evaluator = Evaluator::new(&model, &envelope)?;
+//! let result = sweep(&evaluator, &[83, 84, 85], &|| {})?;
+//! let ranked = result.ranked();
+//! let best = ranked[0];
+//! assert_eq!(best.rank, 1);
+//! assert!(best.result.value > 0.0 && best.result.value <= ranked[2].result.value);
+//! println!("best: {} sleepers ({:.3} m), {:.3e} m²/Hz", best.sleepers, best.spacing_m, best.result.value);
+//! # Ok(())
+//! # }
+//! ```
 #![deny(clippy::float_cmp)]
 // `!(x > 0.0)` is the NaN-rejecting form of a range check, used on purpose in validation.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
-pub mod batch;
-pub mod beam;
 pub mod cli;
-pub mod contact;
-pub mod coupled;
-pub mod decay;
+pub mod design;
 pub mod error;
-pub mod figures;
-pub mod modal;
-pub mod model;
-pub mod objective;
-pub mod periodic;
-pub mod plot;
-pub mod report;
-pub mod search;
-pub mod spectra;
+pub mod physics;
 pub mod study;
-pub mod track;
-pub mod vehicle;
 
 /// Complex double, `faer::c64` and `num_complex::Complex<f64>` are the same type.
 pub type C64 = num_complex::Complex<f64>;

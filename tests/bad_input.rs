@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use sleeper_spacing::study::parse_study;
+use sleeper_spacing::study::spec::parse_study;
 
 /// The corpus must keep at least this many cases (issue 6 asks for 40).
 const MIN_CORPUS: usize = 45;
@@ -852,4 +852,32 @@ fn study_with_own_load_cases_runs() {
     ]);
     assert_eq!(o.code, Some(0), "stderr: {}", o.stderr);
     assert!(out.join("own-loads").join("report.md").is_file());
+}
+
+/// `--modes 100000000` used to reach faer and abort with a 66 GB allocation failure: the
+/// bound is checked before anything is allocated (run under the 4 GiB limit, so a regression
+/// aborts the child instead of passing).
+#[test]
+fn huge_modal_mode_count_is_refused_before_allocating() {
+    let cases = vec![FlagCase {
+        args: [
+            "receptance",
+            "--sleepers",
+            "83",
+            "--at",
+            "25",
+            "--method",
+            "modal",
+            "--modes",
+            "100000000",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect(),
+        flag: "--modes",
+        value: Some("100000000"),
+        rule: Some("at most 4000"),
+        limited: true,
+    }];
+    check_flag_cases("huge --modes", &cases, None);
 }

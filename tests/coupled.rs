@@ -1,9 +1,9 @@
 //! The wheel–rail coupled solve against closed forms and an independent monolithic assembly.
 
 use faer::linalg::solvers::Solve;
-use sleeper_spacing::coupled::{contact_forces, speed_transfer, transfer_row, Coupled};
-use sleeper_spacing::model::{LoadCase, Model};
-use sleeper_spacing::vehicle::{VehicleModel, W0};
+use sleeper_spacing::physics::coupled::{contact_forces, speed_transfer, transfer_row, Coupled};
+use sleeper_spacing::physics::model::{LoadCase, Model};
+use sleeper_spacing::physics::vehicle::{VehicleModel, W0};
 use sleeper_spacing::C64;
 use std::f64::consts::PI;
 

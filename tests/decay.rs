@@ -1,14 +1,14 @@
 //! Track decay rates (`src/decay.rs`): EN 15461 Formula 1 against closed forms, the Winkler
 //! beam, the paper's N = 75 / 88 pair, eq. 9 from the coupled response, CSV and validation.
 
-use sleeper_spacing::decay::{
+use sleeper_spacing::design::decay::{
     coupled_decay, coupled_decay_bands, decay_csv, en15461, en15461_floor_db_per_m,
     en15461_formula, en15461_from_fn, en15461_track, en15461_track_at, en15461_x0,
     tsi_vertical_limit_db_per_m, BandDecay, CoupledDecayOptions, En15461Options, DB_PER_NEPER,
     DECAY_CSV_HEADER, EN15461_FIGURE2_BAYS, NOMINAL_THIRD_OCTAVE_HZ,
 };
-use sleeper_spacing::model::{Layout, Model, Rail, Support};
-use sleeper_spacing::track::{winkler_wavenumber, Track};
+use sleeper_spacing::physics::model::{Layout, Model, Rail, Support};
+use sleeper_spacing::physics::track::{winkler_wavenumber, Track};
 use sleeper_spacing::C64;
 use std::f64::consts::PI;
 
@@ -193,7 +193,7 @@ fn decay_winkler_check() {
          -8.686 Im k | track DR / (-8.686 Im k)"
     );
     for t in &track1 {
-        let f = sleeper_spacing::decay::exact_centre_hz(t.band_hz);
+        let f = sleeper_spacing::design::decay::exact_centre_hz(t.band_hz);
         let omega = 2.0 * PI * f;
         let k = winkler_wavenumber(cs.ei, cs.m, cs.s(omega), omega);
         let closed = winkler_en15461_closed_form(k);
@@ -218,7 +218,7 @@ fn decay_winkler_check() {
     let mut fact = plan.factor(1.0).unwrap();
     eprintln!("Winkler check 3 (far field 2–10 m): band Hz | slope dB/m | -8.686 Im k | rel");
     for &band in NOMINAL_THIRD_OCTAVE_HZ.iter().filter(|&&b| b >= 250.0) {
-        let f = sleeper_spacing::decay::exact_centre_hz(band);
+        let f = sleeper_spacing::design::decay::exact_centre_hz(band);
         let omega = 2.0 * PI * f;
         fact.refactor(omega).unwrap();
         let aa = fact.receptance(1, 0).unwrap().norm_sqr();

@@ -1,9 +1,9 @@
 //! Irregular layouts (issue 5, item 4): explicit sleeper positions, seeded perturbations of
 //! positions and support stiffness; and the two-layer support (item 2).
 
-use sleeper_spacing::model::{Layout, Model, Perturbation, Support, SupportLayer};
-use sleeper_spacing::study::parse_study;
-use sleeper_spacing::track::{perturbed_track, portable_ln, SplitMix64, Track};
+use sleeper_spacing::physics::model::{Layout, Model, Perturbation, Support, SupportLayer};
+use sleeper_spacing::physics::track::{perturbed_track, portable_ln, SplitMix64, Track};
+use sleeper_spacing::study::spec::parse_study;
 use sleeper_spacing::C64;
 use std::f64::consts::PI;
 
@@ -433,4 +433,84 @@ fn two_layer_study_keys() {
     )
     .unwrap_err();
     assert!(e.to_string().contains("support.layer.loss_factor"), "{e}");
+}
+
+/// Explicit positions fix N: a study that gives only `layout.positions_m` (no
+/// `layout.sleepers`, `[search] sleepers` or `[figures] sleepers`) resolves with every count
+/// defaulting to N, and runs through `sweep` and `psd`; an explicit contradiction is still an
+/// error naming the key.
+#[test]
+fn explicit_positions_set_the_counts_by_default() {
+    let xs = Model::default().layout.sleeper_positions(); // 83 regular positions
+    let list: Vec<String> = xs.iter().map(|x| format!("{x:?}")).collect();
+    let text = format!("[model.layout]\npositions_m = [{}]\n", list.join(", "));
+    let spec = parse_study(&text).unwrap();
+    assert_eq!(spec.model.layout.sleepers, 83);
+    assert_eq!(spec.search.sleepers, [83, 83]);
+    assert_eq!(spec.figures.sleepers, vec![83]);
+    let r = spec.resolve("s").unwrap();
+    assert!(r.line_types.iter().all(|l| l.counts == [83]));
+    // explicit contradictions stay errors
+    for extra in [
+        "[search]\nsleepers = [80, 81]\n",
+        "[figures]\nsleepers = [80]\n",
+    ] {
+        let e = parse_study(&format!("{text}{extra}"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("positions_m") || e.contains("figures.sleepers"),
+            "{e}"
+        );
+    }
+    // through the binary: sweep and psd take the study as it is
+    let dir = std::env::temp_dir().join(format!("sleeper-layout-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("positions.toml");
+    std::fs::write(&path, &text).unwrap();
+    let bin = env!("CARGO_BIN_EXE_sleeper");
+    let p = path.to_str().unwrap();
+    for args in [
+        vec![
+            "sweep",
+            "--study",
+            p,
+            "--speeds",
+            "80",
+            "--loads",
+            "AW0",
+            "--df",
+            "10",
+            "--no-refine",
+        ],
+        vec![
+            "psd",
+            "--study",
+            p,
+            "--sleepers",
+            "83",
+            "--speed",
+            "80",
+            "--load",
+            "AW0",
+            "--df",
+            "50",
+        ],
+    ] {
+        let o = std::process::Command::new(bin)
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let out = String::from_utf8(o.stdout).unwrap();
+        assert!(out.lines().count() >= 2, "{args:?}: {out}");
+        if args[0] == "sweep" {
+            assert!(out.lines().nth(1).unwrap().starts_with("83,"), "{out}");
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }

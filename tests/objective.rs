@@ -1,9 +1,9 @@
 //! The objective layer and the search driver against brute force and the paper's trends.
 
-use sleeper_spacing::coupled::Coupled;
-use sleeper_spacing::model::Model;
-use sleeper_spacing::objective::{Envelope, Evaluator, PositionStat};
-use sleeper_spacing::search::sweep;
+use sleeper_spacing::design::objective::{Envelope, Evaluator, PositionStat};
+use sleeper_spacing::design::search::sweep;
+use sleeper_spacing::physics::coupled::Coupled;
+use sleeper_spacing::physics::model::Model;
 
 /// The refined peak is within 0.1 Hz (and 0.1 %) of the peak found on a 0.01 Hz grid
 /// (brute force: 150 001 exact coupled solves). The PSD carries a comb of period
@@ -115,7 +115,7 @@ fn fig6_alternation_and_position_envelope() {
         ..Envelope::default()
     };
     let moved = sweep(&Evaluator::new(&model, &env4).unwrap(), &counts, &|| {}).unwrap();
-    let zigzag = |s: &sleeper_spacing::search::Sweep| -> f64 {
+    let zigzag = |s: &sleeper_spacing::design::search::Sweep| -> f64 {
         // mean |log ratio| between neighbouring counts
         let v: Vec<f64> = s.rows.iter().map(|r| r.result.value.ln()).collect();
         v.windows(2).map(|w| (w[1] - w[0]).abs()).sum::<f64>() / (v.len() - 1) as f64
@@ -146,7 +146,7 @@ fn fig6_alternation_and_position_envelope() {
 /// tolerance gives a spread.
 #[test]
 fn tolerance_samples_mean_and_spread() {
-    use sleeper_spacing::model::Perturbation;
+    use sleeper_spacing::physics::model::Perturbation;
     let mut model = Model::default();
     model.layout.sleepers = 84;
     let env = Envelope {

@@ -1,12 +1,12 @@
 //! Infinite periodic track (issue 5, item 3): Floquet waves of one bay, semi-infinite periodic
 //! ends, the propagation constant.
 
-use sleeper_spacing::model::{BeamTheory, Ends, Layout, Model, Rail, Support};
-use sleeper_spacing::periodic::{
+use sleeper_spacing::physics::model::{BeamTheory, Ends, Layout, Model, Rail, Support};
+use sleeper_spacing::physics::periodic::{
     mirror, pinned_propagation_constant, propagation_constant, propagation_constants,
     semi_infinite_stiffness, semi_infinite_stiffness_doubling,
 };
-use sleeper_spacing::track::Track;
+use sleeper_spacing::physics::track::Track;
 use sleeper_spacing::C64;
 use std::f64::consts::PI;
 
@@ -375,7 +375,7 @@ fn asymmetric_window_cuts() {
 /// `rail.ends` in a study file; default simply supported.
 #[test]
 fn study_key_for_ends() {
-    use sleeper_spacing::study::parse_study;
+    use sleeper_spacing::study::spec::parse_study;
     assert_eq!(Rail::default().ends, Ends::SimplySupported);
     let s = parse_study("[model.rail]\nends = \"periodic\"\n").unwrap();
     assert_eq!(s.model.rail.ends, Ends::Periodic);
@@ -384,7 +384,7 @@ fn study_key_for_ends() {
     assert!(parse_study("[model.rail]\nends = \"free\"\n").is_err());
 }
 
-/// Comparison with the EN 15461 track decay rate of `sleeper_spacing::decay` (another
+/// Comparison with the EN 15461 track decay rate of `sleeper_spacing::design::decay` (another
 /// module's implementation of the standard's Formula 1) on the infinite periodic track (a
 /// window with periodic ends: no reflections), 29…120 positions at multiples of the spacing
 /// from a mid-span excitation.
@@ -401,7 +401,7 @@ fn study_key_for_ends() {
 /// frequency both waves decay alike (R ≈ 2).
 #[test]
 fn floquet_decay_against_en15461_where_both_apply() {
-    use sleeper_spacing::decay::{en15461_track, En15461Options};
+    use sleeper_spacing::design::decay::{en15461_track, En15461Options};
     let ln_db = 20.0 / std::f64::consts::LN_10;
     let mut qualified = 0;
     for rail in [

@@ -1,9 +1,9 @@
-//! SVG chart renderer (`sleeper_spacing::plot`): well-formed, deterministic, robust output and
+//! SVG chart renderer (`sleeper_spacing::study::report::plot`): well-formed, deterministic, robust output and
 //! "nice" tick generation. The XML check is a small hand-written well-formedness parser (no new
 //! dependencies): one root element, balanced and properly nested tags, quoted attributes, no
 //! raw `<` or stray `&` in text or attribute values.
 
-use sleeper_spacing::plot::{
+use sleeper_spacing::study::report::plot::{
     axis_ticks, heatmap, heatmap_with_z_range, line_chart, Heatmap, LineChart, Scale, Series,
     SeriesStyle, Ticks,
 };

@@ -3,12 +3,12 @@
 //! pinned–pinned natural frequencies of the theory (below and above the cut-off), and the
 //! pinned–pinned resonance of a UIC60 track at 0.6 m.
 
-use sleeper_spacing::beam::{
+use sleeper_spacing::physics::beam::{
     euler_segment, timoshenko_element, timoshenko_segment, transfer_matrix, BeamSection, Mat4, Seg4,
 };
-use sleeper_spacing::model::{BeamTheory, Layout, Model, Rail, RailPreset};
-use sleeper_spacing::study::parse_study;
-use sleeper_spacing::track::Track;
+use sleeper_spacing::physics::model::{BeamTheory, Layout, Model, Rail, RailPreset};
+use sleeper_spacing::physics::track::Track;
+use sleeper_spacing::study::spec::parse_study;
 use sleeper_spacing::C64;
 use std::f64::consts::PI;
 
@@ -73,7 +73,7 @@ fn static_limit_is_shear_flexible_element() {
         );
     }
     // With Φ → 0 the static element is the cubic one.
-    let c = sleeper_spacing::beam::cubic_element(ei, 0.6);
+    let c = sleeper_spacing::physics::beam::cubic_element(ei, 0.6);
     let t = timoshenko_element(ei, 1e30, 0.6);
     for i in 0..4 {
         for j in 0..4 {

@@ -2,9 +2,9 @@
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
-use sleeper_spacing::modal::ModalPlan;
-use sleeper_spacing::model::{Layout, Model, Rail, Support};
-use sleeper_spacing::track::{winkler_point_receptance, Track};
+use sleeper_spacing::physics::modal::ModalPlan;
+use sleeper_spacing::physics::model::{Layout, Model, Rail, Support};
+use sleeper_spacing::physics::track::{winkler_point_receptance, Track};
 use sleeper_spacing::C64;
 use std::f64::consts::PI;
 

@@ -7,7 +7,7 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     let text = String::from_utf8_lossy(data);
-    if let Ok(spec) = sleeper_spacing::study::parse_study(&text) {
+    if let Ok(spec) = sleeper_spacing::study::spec::parse_study(&text) {
         if let Ok(resolved) = spec.resolve("fuzz") {
             // what `sleeper run` does next with a resolved study: its identity for the cases
             let _ = resolved.fingerprint();

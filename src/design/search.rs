@@ -9,9 +9,9 @@ use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::design::objective::{DesignResult, Evaluator};
 use crate::error::{Error, InvalidInput, Result};
-use crate::model::Model;
-use crate::objective::{DesignResult, Evaluator};
+use crate::physics::model::Model;
 
 /// One row of a sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

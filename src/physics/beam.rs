@@ -213,7 +213,7 @@ pub type Mat4 = [[C64; 4]; 4];
 const CZ: C64 = C64 { re: 0.0, im: 0.0 };
 const CONE: C64 = C64 { re: 1.0, im: 0.0 };
 
-/// Small dense helpers shared by [`crate::beam`], [`crate::periodic`] and [`crate::track`].
+/// Small dense helpers shared by [`crate::physics::beam`], [`crate::physics::periodic`] and [`crate::physics::track`].
 pub(crate) mod m2 {
     use super::{Mat2, CONE, CZ};
     use crate::C64;

@@ -1,6 +1,6 @@
 //! Linearised Hertz wheel–rail contact (MODEL.md §3, paper eq. 4).
 
-use crate::model::{Contact, Vehicle};
+use crate::physics::model::{Contact, Vehicle};
 
 /// Hertz constant for a new conical tread, m/N^{2/3}: `G = 4.57·R^{−0.149}·1e-8`
 /// (MODEL.md §3; the usual value in Zhai's vehicle–track coupled dynamics), `R` in m.
@@ -29,7 +29,7 @@ pub fn contact_stiffness(contact: &Contact, vehicle: &Vehicle, payload_kg: f64) 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::LoadCase;
+    use crate::physics::model::LoadCase;
 
     /// Hand value: R = 0.42 m → R^{−0.149} = e^{0.149·0.8675} = 1.13796, G = 5.2005e-8;
     /// AW0: P = 53993.1 N, P^{1/3} = 37.7956; K_H = 1.5/5.2005e-8 × 37.7956 = 1.0901e9 N/m.

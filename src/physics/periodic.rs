@@ -4,11 +4,11 @@
 //! A bay is one period of the track: from a cut at `x = 0`, rail to the sleeper at
 //! `x = d` (`0 ≤ d < a`), the support `k_s(ω)` on `w` there, rail to the next cut at `x = a`.
 //! Over the state `z = (w, θ, V, M)` (deflection, rotation, internal shear force and moment;
-//! the conventions of [`crate::beam`]) its transfer matrix is
+//! the conventions of [`crate::physics::beam`]) its transfer matrix is
 //!
 //! `T = T_rail(a − d) · J(k_s) · T_rail(d)`,  `J`: `V⁺ = V⁻ + k_s w` (the spring's reaction),
 //!
-//! with `T_rail` the exact transfer matrix of the rail ([`crate::beam::transfer_matrix`],
+//! with `T_rail` the exact transfer matrix of the rail ([`crate::physics::beam::transfer_matrix`],
 //! Euler or Timoshenko). `T` is symplectic, so its four eigenvalues (Floquet multipliers) come
 //! in reciprocal pairs `λ = e^{∓μ}` and `z = λ + 1/λ = 2 cosh μ` solves the quadratic
 //! `z² − t₁z + (t₂ − 2) = 0` (`t₁ = tr T`, `t₂` = sum of the principal 2×2 minors). A Floquet
@@ -40,9 +40,9 @@
 //! Scaling: the eigen-analysis works on `D T D⁻¹`, `D = diag(1/a, 1, a²/EI, a/EI)`, so that
 //! every entry is dimensionless and of comparable size.
 
-use crate::beam::{m2, transfer_matrix, BeamSection, Mat2, Mat4, SegBlocks};
 use crate::error::{Error, InvalidInput, Result};
-use crate::model::{Rail, Support};
+use crate::physics::beam::{m2, transfer_matrix, BeamSection, Mat2, Mat4, SegBlocks};
+use crate::physics::model::{Rail, Support};
 use crate::C64;
 
 const Z: C64 = C64 { re: 0.0, im: 0.0 };

@@ -1,6 +1,6 @@
 //! Batch runs of studies (issue 4): cases, resumable atomic results, shards and merge.
 //!
-//! A *case* is one (study, line type, sleeper count): its objective ([`DesignResult`]) and
+//! A *case* is one (study, line type, sleeper count): its objective ([`crate::design::objective::DesignResult`]) and
 //! its EN 15461 decay spectrum. Cases are enumerated in a fixed order; each finished case is
 //! written atomically (temporary file, then rename) to
 //! `<out>/<study>/cases/<line type>/<N>.json` with the study's fingerprint, so a run that is
@@ -15,42 +15,12 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
-use crate::decay::{en15461, BandDecay, En15461Options};
+use crate::design::decay::{en15461, En15461Options};
+use crate::design::objective::Evaluator;
 use crate::error::{Error, InvalidInput, Result};
-use crate::objective::{DesignResult, Evaluator};
-use crate::study::ResolvedStudy;
-
-/// One band of a count's EN 15461 decay spectrum (JSON-safe: no NaN).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct DecayRow {
-    pub band_hz: f64,
-    pub decay_db_per_m: f64,
-    /// `None` where the limit curve sets no limit.
-    pub limit_db_per_m: Option<f64>,
-}
-
-impl From<&BandDecay> for DecayRow {
-    fn from(b: &BandDecay) -> Self {
-        Self {
-            band_hz: b.band_hz,
-            decay_db_per_m: b.decay_db_per_m,
-            limit_db_per_m: b.limit_db_per_m.is_finite().then_some(b.limit_db_per_m),
-        }
-    }
-}
-
-/// A finished case.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CaseResult {
-    /// [`case_fingerprint`] of the model and line type it was computed for.
-    pub fingerprint: String,
-    pub line_type: String,
-    pub sleepers: usize,
-    pub design: DesignResult,
-    pub decay: Vec<DecayRow>,
-}
+use crate::study::results::{CaseResult, DecayRow, StudyResults};
+use crate::study::spec::ResolvedStudy;
 
 /// Where a case lives: study index, line-type index, count.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -98,7 +68,7 @@ impl Shard {
 /// types, the figures or the search settings): FNV-1a (64 bit) of their JSON. A resumed run
 /// reuses a case only when this matches.
 pub fn case_fingerprint(s: &ResolvedStudy, line: usize) -> String {
-    crate::study::fnv1a_hex(
+    crate::study::spec::fnv1a_hex(
         &serde_json::to_string(&(&s.model, &s.line_types[line])).unwrap_or_default(),
     )
 }
@@ -217,9 +187,8 @@ pub struct RunSummary {
     pub finished: Vec<String>,
 }
 
-/// Renders a finished study into its files (relative path → bytes); see [`crate::report::render`].
-pub type Renderer =
-    dyn Fn(&crate::report::StudyResults) -> Result<BTreeMap<PathBuf, Vec<u8>>> + Sync;
+/// Renders a finished study into its files (relative path → bytes); see [`crate::study::report::render`].
+pub type Renderer = dyn Fn(&StudyResults) -> Result<BTreeMap<PathBuf, Vec<u8>>> + Sync;
 
 /// Progress callbacks of a run (called from worker threads).
 pub trait Progress: Sync {
@@ -405,7 +374,7 @@ pub fn finish_and_write(
         .into_iter()
         .map(|lc| lc.into_iter().map(|c| c.result).collect())
         .collect();
-    let results = crate::report::finish(s, cases)?;
+    let results = crate::study::analysis::finish(s, cases)?;
     let files = render(&results)?;
     for (rel, bytes) in files {
         let p = dir.join(rel);

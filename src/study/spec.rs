@@ -5,10 +5,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::design::objective::Envelope;
+use crate::design::search::DesignVariable;
 use crate::error::InvalidInput;
-use crate::model::Model;
-use crate::objective::Envelope;
-use crate::search::DesignVariable;
+use crate::physics::model::Model;
 
 /// A study file: the model, the objective's envelope and the search settings.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -183,7 +183,6 @@ impl StudySpec {
                 .into(),
             ));
         }
-        let inv = |e: InvalidInput| StudyError::Invalid(e.into());
         let mut lines = Vec::new();
         let specs: Vec<LineType> = if self.line_types.is_empty() {
             vec![LineType {
@@ -210,159 +209,9 @@ impl StudySpec {
                     format!("'{}'", lt.name),
                 )));
             }
-            // envelope: the study's, with the line type's keys on top
-            let envelope = match &lt.envelope {
-                None => self.envelope.clone(),
-                Some(over) => {
-                    let mut base = toml::Table::try_from(&self.envelope)
-                        .map_err(|e| StudyError::Parse(format!("{p}.envelope: {e}")))?;
-                    // key by key, so an error names the key that broke it
-                    for (k, v) in over {
-                        base.insert(k.clone(), v.clone());
-                        Envelope::deserialize(base.clone()).map_err(|e| {
-                            StudyError::Parse(format!(
-                                "{p}.envelope.{k}: {} (given {v})",
-                                e.message().trim()
-                            ))
-                        })?;
-                    }
-                    Envelope::deserialize(base).map_err(|e| {
-                        StudyError::Parse(format!("{p}.envelope: {}", e.message().trim()))
-                    })?
-                }
-            };
-            envelope
-                .validate(&self.model, &format!("{p}.envelope."))
-                .map_err(inv)?;
-            let l = self.model.layout.length_m;
-            let counts: Vec<usize> = match (lt.sleepers, lt.spacing_m) {
-                (Some(_), Some(_)) => {
-                    return Err(inv(InvalidInput::new(
-                        format!("{p}.spacing_m"),
-                        "give either sleepers or spacing_m, not both",
-                        "both",
-                    )))
-                }
-                (_, Some([a0, a1])) => {
-                    if !(a0.is_finite() && a0 > 0.0 && a1.is_finite() && a1 > a0) {
-                        return Err(inv(InvalidInput::new(
-                            format!("{p}.spacing_m"),
-                            "must be [min, max] m with 0 < min < max",
-                            format!("[{a0}, {a1}]"),
-                        )));
-                    }
-                    if a1 > l / 2.0 {
-                        return Err(inv(InvalidInput::new(
-                            format!("{p}.spacing_m[1]"),
-                            format!("must be at most half the rail length ({} m)", l / 2.0),
-                            a1,
-                        )));
-                    }
-                    let lo = (l / a1).ceil().max(2.0);
-                    let hi = (l / a0).floor();
-                    if hi > MAX_SLEEPERS as f64 {
-                        return Err(inv(InvalidInput::new(
-                            format!("{p}.spacing_m[0]"),
-                            format!(
-                                "gives up to {hi:e} sleepers on the {l} m rail, more than the layout limit {MAX_SLEEPERS}"
-                            ),
-                            a0,
-                        )));
-                    }
-                    if hi - lo >= 10_000.0 {
-                        return Err(inv(InvalidInput::new(
-                            format!("{p}.spacing_m"),
-                            "must span at most 10000 sleeper counts on this rail",
-                            format!("[{a0}, {a1}]"),
-                        )));
-                    }
-                    let c: Vec<usize> = (lo as usize..=hi as usize).collect();
-                    if c.is_empty() {
-                        return Err(inv(InvalidInput::new(
-                            format!("{p}.spacing_m"),
-                            "holds no whole sleeper count on this rail",
-                            format!("[{a0}, {a1}]"),
-                        )));
-                    }
-                    c
-                }
-                (Some(r), None) => {
-                    let sp = SearchSpec {
-                        sleepers: r,
-                        ..SearchSpec::default()
-                    };
-                    sp.validate().map_err(|e| {
-                        inv(InvalidInput::new(
-                            e.field.replace("search.", &format!("{p}.")),
-                            e.rule.replace("search.", &format!("{p}.")),
-                            e.given,
-                        ))
-                    })?;
-                    sp.counts()
-                }
-                (None, None) => self.search.counts(),
-            };
-            if let Some(&max) = counts.last() {
-                if max > MAX_SLEEPERS {
-                    return Err(inv(InvalidInput::new(
-                        format!("{p}.sleepers[1]"),
-                        format!("must be at most {MAX_SLEEPERS} (the layout limit)"),
-                        max,
-                    )));
-                }
-            }
-            if let Some(xs) = &self.model.layout.positions_m {
-                let n = self.model.layout.sleepers;
-                if counts != [n] {
-                    return Err(inv(InvalidInput::new(
-                        "layout.positions_m",
-                        format!(
-                            "fixes the sleeper count at N = {n} ({} positions), but {p} sweeps {}..{}: give that line type sleepers = [{n}, {n}] or drop positions_m",
-                            xs.len(),
-                            counts.first().copied().unwrap_or(0),
-                            counts.last().copied().unwrap_or(0)
-                        ),
-                        format!("{} positions", xs.len()),
-                    )));
-                }
-            } else {
-                // every swept count must make a valid layout (e.g. the tolerances)
-                for &n in &counts {
-                    let mut lay = self.model.layout.clone();
-                    lay.sleepers = n;
-                    lay.validate().map_err(|e| {
-                        inv(InvalidInput::new(
-                            e.field,
-                            format!("{} (at the swept count N = {n} of {p})", e.rule),
-                            e.given,
-                        ))
-                    })?;
-                }
-            }
-            for (k, var) in self.search.refine.iter().enumerate() {
-                if let DesignVariable::Spacing { min, .. } = var {
-                    let n0 = counts.first().copied().unwrap_or(2) as f64;
-                    let span = 2.0
-                        * (self.model.vehicle.bogie_half_distance_m
-                            + self.model.vehicle.wheelbase_half_m);
-                    if min * n0 <= span {
-                        return Err(inv(InvalidInput::new(
-                            format!("search.refine[{k}].min"),
-                            format!(
-                                "spacing × the smallest count of {p} ({n0}) must give a rail longer than the vehicle's wheelset span ({span} m)"
-                            ),
-                            min,
-                        )));
-                    }
-                }
-            }
-            if counts.len() > 10_000 {
-                return Err(inv(InvalidInput::new(
-                    format!("{p}.sleepers"),
-                    "must name at most 10000 counts",
-                    counts.len(),
-                )));
-            }
+            let envelope = self.line_envelope(&p, lt)?;
+            let counts = self.line_counts(&p, lt)?;
+            self.check_counts(&p, &counts)?;
             if let Some(DecayRequirement::MinMean { min_db_per_m }) = &lt.decay {
                 crate::error::positive(&format!("{p}.decay.min_db_per_m"), *min_db_per_m)
                     .map_err(inv)?;
@@ -385,6 +234,191 @@ impl StudySpec {
                 acceptable: lt.acceptable,
             });
         }
+        let figures = self.resolve_figures()?;
+        Ok(ResolvedStudy {
+            name,
+            model: self.model.clone(),
+            line_types: lines,
+            refine: self.search.refine.clone(),
+            top: self.search.top,
+            max_iters: self.search.max_iters,
+            figures,
+        })
+    }
+
+    /// The envelope of a line type: the study's, with the line type's keys on top, key by
+    /// key so that an error names the key that broke it; validated against the model.
+    fn line_envelope(&self, p: &str, lt: &LineType) -> Result<Envelope, StudyError> {
+        // envelope: the study's, with the line type's keys on top
+        let envelope = match &lt.envelope {
+            None => self.envelope.clone(),
+            Some(over) => {
+                let mut base = toml::Table::try_from(&self.envelope)
+                    .map_err(|e| StudyError::Parse(format!("{p}.envelope: {e}")))?;
+                // key by key, so an error names the key that broke it
+                for (k, v) in over {
+                    base.insert(k.clone(), v.clone());
+                    Envelope::deserialize(base.clone()).map_err(|e| {
+                        StudyError::Parse(format!(
+                            "{p}.envelope.{k}: {} (given {v})",
+                            e.message().trim()
+                        ))
+                    })?;
+                }
+                Envelope::deserialize(base).map_err(|e| {
+                    StudyError::Parse(format!("{p}.envelope: {}", e.message().trim()))
+                })?
+            }
+        };
+        envelope
+            .validate(&self.model, &format!("{p}.envelope."))
+            .map_err(inv)?;
+        Ok(envelope)
+    }
+
+    /// The counts a line type compares: its `sleepers` range, its `spacing_m` range (the
+    /// whole counts whose `L/N` lies inside), or the study's `[search] sleepers`.
+    fn line_counts(&self, p: &str, lt: &LineType) -> Result<Vec<usize>, StudyError> {
+        let l = self.model.layout.length_m;
+        let counts: Vec<usize> = match (lt.sleepers, lt.spacing_m) {
+            (Some(_), Some(_)) => {
+                return Err(inv(InvalidInput::new(
+                    format!("{p}.spacing_m"),
+                    "give either sleepers or spacing_m, not both",
+                    "both",
+                )))
+            }
+            (_, Some([a0, a1])) => {
+                if !(a0.is_finite() && a0 > 0.0 && a1.is_finite() && a1 > a0) {
+                    return Err(inv(InvalidInput::new(
+                        format!("{p}.spacing_m"),
+                        "must be [min, max] m with 0 < min < max",
+                        format!("[{a0}, {a1}]"),
+                    )));
+                }
+                if a1 > l / 2.0 {
+                    return Err(inv(InvalidInput::new(
+                        format!("{p}.spacing_m[1]"),
+                        format!("must be at most half the rail length ({} m)", l / 2.0),
+                        a1,
+                    )));
+                }
+                let lo = (l / a1).ceil().max(2.0);
+                let hi = (l / a0).floor();
+                if hi > MAX_SLEEPERS as f64 {
+                    return Err(inv(InvalidInput::new(
+                    format!("{p}.spacing_m[0]"),
+                    format!(
+                        "gives up to {hi:e} sleepers on the {l} m rail, more than the layout limit {MAX_SLEEPERS}"
+                    ),
+                    a0,
+                )));
+                }
+                if hi - lo >= 10_000.0 {
+                    return Err(inv(InvalidInput::new(
+                        format!("{p}.spacing_m"),
+                        "must span at most 10000 sleeper counts on this rail",
+                        format!("[{a0}, {a1}]"),
+                    )));
+                }
+                let c: Vec<usize> = (lo as usize..=hi as usize).collect();
+                if c.is_empty() {
+                    return Err(inv(InvalidInput::new(
+                        format!("{p}.spacing_m"),
+                        "holds no whole sleeper count on this rail",
+                        format!("[{a0}, {a1}]"),
+                    )));
+                }
+                c
+            }
+            (Some(r), None) => {
+                let sp = SearchSpec {
+                    sleepers: r,
+                    ..SearchSpec::default()
+                };
+                sp.validate().map_err(|e| {
+                    inv(InvalidInput::new(
+                        e.field.replace("search.", &format!("{p}.")),
+                        e.rule.replace("search.", &format!("{p}.")),
+                        e.given,
+                    ))
+                })?;
+                sp.counts()
+            }
+            (None, None) => self.search.counts(),
+        };
+        Ok(counts)
+    }
+
+    /// Every swept count must make a valid layout (the layout limit, explicit positions,
+    /// tolerances) and leave the rail longer than the car for a spacing refinement.
+    fn check_counts(&self, p: &str, counts: &[usize]) -> Result<(), StudyError> {
+        if let Some(&max) = counts.last() {
+            if max > MAX_SLEEPERS {
+                return Err(inv(InvalidInput::new(
+                    format!("{p}.sleepers[1]"),
+                    format!("must be at most {MAX_SLEEPERS} (the layout limit)"),
+                    max,
+                )));
+            }
+        }
+        if let Some(xs) = &self.model.layout.positions_m {
+            let n = self.model.layout.sleepers;
+            if counts != [n] {
+                return Err(inv(InvalidInput::new(
+                "layout.positions_m",
+                format!(
+                    "fixes the sleeper count at N = {n} ({} positions), but {p} sweeps {}..{}: give that line type sleepers = [{n}, {n}] or drop positions_m",
+                    xs.len(),
+                    counts.first().copied().unwrap_or(0),
+                    counts.last().copied().unwrap_or(0)
+                ),
+                format!("{} positions", xs.len()),
+            )));
+            }
+        } else {
+            // every swept count must make a valid layout (e.g. the tolerances)
+            for &n in counts {
+                let mut lay = self.model.layout.clone();
+                lay.sleepers = n;
+                lay.validate().map_err(|e| {
+                    inv(InvalidInput::new(
+                        e.field,
+                        format!("{} (at the swept count N = {n} of {p})", e.rule),
+                        e.given,
+                    ))
+                })?;
+            }
+        }
+        for (k, var) in self.search.refine.iter().enumerate() {
+            if let DesignVariable::Spacing { min, .. } = var {
+                let n0 = counts.first().copied().unwrap_or(2) as f64;
+                let span = 2.0
+                    * (self.model.vehicle.bogie_half_distance_m
+                        + self.model.vehicle.wheelbase_half_m);
+                if min * n0 <= span {
+                    return Err(inv(InvalidInput::new(
+                    format!("search.refine[{k}].min"),
+                    format!(
+                        "spacing × the smallest count of {p} ({n0}) must give a rail longer than the vehicle's wheelset span ({span} m)"
+                    ),
+                    min,
+                )));
+                }
+            }
+        }
+        if counts.len() > 10_000 {
+            return Err(inv(InvalidInput::new(
+                format!("{p}.sleepers"),
+                "must name at most 10000 counts",
+                counts.len(),
+            )));
+        }
+        Ok(())
+    }
+
+    /// The figure settings, checked, with the figure load filled in.
+    fn resolve_figures(&self) -> Result<FigureSpec, StudyError> {
         let f = &self.figures;
         for (i, &n) in f.sleepers.iter().enumerate() {
             if n < 2 {
@@ -430,16 +464,12 @@ impl StudySpec {
                 .unwrap_or_default(),
         };
         figures.load = Some(load);
-        Ok(ResolvedStudy {
-            name,
-            model: self.model.clone(),
-            line_types: lines,
-            refine: self.search.refine.clone(),
-            top: self.search.top,
-            max_iters: self.search.max_iters,
-            figures,
-        })
+        Ok(figures)
     }
+}
+
+fn inv(e: InvalidInput) -> StudyError {
+    StudyError::Invalid(e.into())
 }
 
 /// Largest sleeper count on one rail (as `model::Layout::validate`).
@@ -535,8 +565,9 @@ pub enum StudyError {
 
 /// Parse and validate a study's TOML text.
 pub fn parse_study(text: &str) -> Result<StudySpec, StudyError> {
-    let spec: StudySpec =
+    let mut spec: StudySpec =
         toml::from_str(text).map_err(|e| StudyError::Parse(one_line(&e, text)))?;
+    layout_fixes_count(&mut spec, text);
     spec.model.validate()?;
     spec.envelope
         .validate(&spec.model, "envelope.")
@@ -545,6 +576,43 @@ pub fn parse_study(text: &str) -> Result<StudySpec, StudyError> {
     // every line type must resolve too
     spec.resolve("study")?;
     Ok(spec)
+}
+
+/// Explicit sleeper positions (`layout.positions_m`) fix the count N: the keys that only say
+/// which counts to compute default to it — `layout.sleepers` to the number of positions,
+/// `[search] sleepers` to `[N, N]` and `[figures] sleepers` to `[N]` — when the file does not
+/// give them. A key the file gives is kept, so an explicit contradiction is still an error
+/// (from [`Layout::validate`](crate::physics::model::Layout::validate) or
+/// [`StudySpec::resolve`]).
+fn layout_fixes_count(spec: &mut StudySpec, text: &str) {
+    let Some(xs) = &spec.model.layout.positions_m else {
+        return;
+    };
+    // the text parsed as a StudySpec, so it parses as a table
+    let Ok(raw) = toml::from_str::<toml::Table>(text) else {
+        return;
+    };
+    let given = |path: &[&str]| -> bool {
+        let mut t = &raw;
+        for (i, k) in path.iter().enumerate() {
+            match t.get(*k) {
+                Some(toml::Value::Table(next)) if i + 1 < path.len() => t = next,
+                Some(_) if i + 1 == path.len() => return true,
+                _ => return false,
+            }
+        }
+        false
+    };
+    if !given(&["model", "layout", "sleepers"]) {
+        spec.model.layout.sleepers = xs.len();
+    }
+    let n = spec.model.layout.sleepers;
+    if !given(&["search", "sleepers"]) {
+        spec.search.sleepers = [n, n];
+    }
+    if !given(&["figures", "sleepers"]) {
+        spec.figures.sleepers = vec![n];
+    }
 }
 
 /// The toml crate's error as one line: where (line, column, and the offending line of the
@@ -591,7 +659,7 @@ mod tests {
         let s = parse_study("[model.irregularity]\nkind = \"fra\"\nclass = 5\n").unwrap();
         assert!(matches!(
             s.model.irregularity,
-            crate::spectra::Spectrum::Fra { class: 5 }
+            crate::physics::spectra::Spectrum::Fra { class: 5 }
         ));
         let s = parse_study("[[model.loads]]\nname = \"X\"\npayload_kg = 1000\n").unwrap();
         assert_eq!(s.model.loads.0.len(), 1);

@@ -7,12 +7,12 @@
 //! for speed `V`: `H(ω; V) = Σ_j t_j(ω)·e^{iω(x_j − x_1)/V}`, `t = −α(x_o, x_w)(α_R + A_W + I/K_H)⁻¹`.
 //! Only the phase factors depend on speed, so one solve per frequency serves every speed.
 
-use crate::contact::contact_stiffness;
 use crate::error::{Error, InvalidInput, Result};
-use crate::modal::ModalPlan;
-use crate::model::{LoadCase, Model};
-use crate::track::{Factored, Track, TrackPlan};
-use crate::vehicle::{Mat4, VehicleModel};
+use crate::physics::contact::contact_stiffness;
+use crate::physics::modal::ModalPlan;
+use crate::physics::model::{LoadCase, Model};
+use crate::physics::track::{Factored, Track, TrackPlan};
+use crate::physics::vehicle::{Mat4, VehicleModel};
 use crate::C64;
 
 const Z: C64 = C64 { re: 0.0, im: 0.0 };
@@ -152,10 +152,10 @@ impl LoadCoupling {
 /// How the track receptances are computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum TrackMethod {
-    /// Exact dynamic stiffness, block-tridiagonal solve ([`crate::track`]). The default.
+    /// Exact dynamic stiffness, block-tridiagonal solve ([`crate::physics::track`]). The default.
     #[default]
     Exact,
-    /// The paper's modal superposition with this many sine modes ([`crate::modal`]).
+    /// The paper's modal superposition with this many sine modes ([`crate::physics::modal`]).
     Modal { modes: usize },
 }
 

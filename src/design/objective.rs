@@ -16,11 +16,11 @@ use argmin::core::{CostFunction, Executor, State, TerminationStatus};
 use argmin::solver::brent::BrentOpt;
 use serde::{Deserialize, Serialize};
 
-use crate::coupled::{speed_transfer, Coupled, Workspace};
 use crate::error::{Error, InvalidInput, Result};
-use crate::model::{LoadCase, Model};
-use crate::track::Track;
-use crate::vehicle::{Mat4, VehicleModel};
+use crate::physics::coupled::{speed_transfer, Coupled, Workspace};
+use crate::physics::model::{LoadCase, Model};
+use crate::physics::track::Track;
+use crate::physics::vehicle::{Mat4, VehicleModel};
 use crate::C64;
 
 /// Which rail-response quantity the objective takes the worst case of.
@@ -573,7 +573,7 @@ pub struct SampleSpread {
 
 impl Evaluator {
     /// Mean and spread of the objective over `samples` perturbed tracks of `model`
-    /// ([`crate::track::perturbed_track`], seeds reproducible on every platform and thread
+    /// ([`crate::physics::track::perturbed_track`], seeds reproducible on every platform and thread
     /// count), evaluated in parallel.
     pub fn sample_spread(&self, model: &Model, seed: u64, samples: usize) -> Result<SampleSpread> {
         use rayon::prelude::*;
@@ -584,7 +584,7 @@ impl Evaluator {
         let values: Vec<f64> = (0..samples as u64)
             .into_par_iter()
             .map(|k| {
-                let track = crate::track::perturbed_track(model, seed, k);
+                let track = crate::physics::track::perturbed_track(model, seed, k);
                 self.evaluate_track(model, &track).map(|r| r.value)
             })
             .collect::<Result<_>>()?;
@@ -680,7 +680,11 @@ impl Scan<'_> {
                 let t = &self.t[k * nl + l];
                 let h = t[0] + t[1] * p[1] + t[2] * p[2] + t[3] * p[3];
                 let g = h.norm_sqr() * g_in;
-                o.push(crate::coupled::finite_or_err(g, f, "rail response PSD")?);
+                o.push(crate::physics::coupled::finite_or_err(
+                    g,
+                    f,
+                    "rail response PSD",
+                )?);
             }
         }
         Ok(())
@@ -766,35 +770,52 @@ impl Scan<'_> {
         beat: f64,
         polish: usize,
     ) -> Result<Option<(f64, f64, Vec<Refinement>)>> {
+        if !self.ev.env.statistic.is_peak() {
+            return Ok(Some(self.band_statistic(l, v)));
+        }
+        let maxima = self.sub_grid_maxima(l, v, beat);
+        self.polish_maxima(l, v, maxima, polish)
+    }
+
+    /// A band statistic (band rms, one-third-octave maximum) of (load `l`, speed `v`) on the
+    /// comb-resolving sub-grid: `(value, frequency of the largest PSD, no refinements)`.
+    fn band_statistic(&self, l: usize, v: f64) -> (f64, f64, Vec<Refinement>) {
         let stat = self.ev.env.statistic;
+        let freqs = &self.ev.freqs;
+        let m = self.sub_steps(v);
+        let df = self.ev.env.df_hz;
+        // Band statistic on the comb-resolving sub-grid.
+        let mut fs = Vec::with_capacity((freqs.len() - 1) * m + 1);
+        let mut gs = Vec::with_capacity(fs.capacity());
+        for (k, &f0) in freqs.iter().enumerate() {
+            let steps = if k + 1 == freqs.len() { 1 } else { m };
+            for i in 0..steps {
+                let f = f0 + df * i as f64 / m as f64;
+                fs.push(f);
+                gs.push(self.psd_from_row(&self.interp_row(l, f), f, v));
+            }
+        }
+        let kmax = (0..gs.len())
+            .max_by(|&a, &b| gs[a].total_cmp(&gs[b]))
+            .unwrap_or(0);
+        let value = match stat {
+            Statistic::BandRms => trapezoid(&fs, &gs, fs[0], fs[fs.len() - 1]).sqrt(),
+            _ => third_octave_bands(fs[0], fs[fs.len() - 1])
+                .into_iter()
+                .map(|(a, b)| trapezoid(&fs, &gs, a, b))
+                .fold(0.0, f64::max),
+        };
+        (value, fs[kmax], Vec::new())
+    }
+
+    /// The local maxima `(value, f)` of the PSD of (load `l`, speed `v`) on the sub-grid finer
+    /// than the wheel-phase comb, over the grid intervals whose comb-free bound can beat
+    /// `beat` (branch and bound).
+    fn sub_grid_maxima(&self, l: usize, v: f64, beat: f64) -> Vec<(f64, f64)> {
         let freqs = &self.ev.freqs;
         let nl = self.nl();
         let m = self.sub_steps(v);
         let df = self.ev.env.df_hz;
-        if !stat.is_peak() {
-            // Band statistic on the comb-resolving sub-grid.
-            let mut fs = Vec::with_capacity((freqs.len() - 1) * m + 1);
-            let mut gs = Vec::with_capacity(fs.capacity());
-            for (k, &f0) in freqs.iter().enumerate() {
-                let steps = if k + 1 == freqs.len() { 1 } else { m };
-                for i in 0..steps {
-                    let f = f0 + df * i as f64 / m as f64;
-                    fs.push(f);
-                    gs.push(self.psd_from_row(&self.interp_row(l, f), f, v));
-                }
-            }
-            let kmax = (0..gs.len())
-                .max_by(|&a, &b| gs[a].total_cmp(&gs[b]))
-                .unwrap_or(0);
-            let value = match stat {
-                Statistic::BandRms => trapezoid(&fs, &gs, fs[0], fs[fs.len() - 1]).sqrt(),
-                _ => third_octave_bands(fs[0], fs[fs.len() - 1])
-                    .into_iter()
-                    .map(|(a, b)| trapezoid(&fs, &gs, a, b))
-                    .fold(0.0, f64::max),
-            };
-            return Ok(Some((value, fs[kmax], Vec::new())));
-        }
         // Envelope bound per grid point.
         let bound: Vec<f64> = freqs
             .iter()
@@ -840,6 +861,21 @@ impl Scan<'_> {
                 }
             }
         }
+        maxima
+    }
+
+    /// Brent polish (argmin) of the `polish` largest sub-grid maxima with exact solves:
+    /// `(value, frequency, refinements)` of the largest, `None` when there is none.
+    fn polish_maxima(
+        &self,
+        l: usize,
+        v: f64,
+        mut maxima: Vec<(f64, f64)>,
+        polish: usize,
+    ) -> Result<Option<(f64, f64, Vec<Refinement>)>> {
+        let freqs = &self.ev.freqs;
+        let (lo_band, hi_band) = (freqs[0], freqs[freqs.len() - 1]);
+        let h = self.ev.env.df_hz / self.sub_steps(v) as f64;
         if maxima.is_empty() {
             return Ok(None);
         }
@@ -889,7 +925,11 @@ impl Scan<'_> {
             let mut ws = self.ws.borrow_mut();
             self.coupled.transfer_one(&mut ws, omega, l, 0)?
         };
-        crate::coupled::finite_or_err(self.psd_from_row(&row, f, v), f, "rail response PSD")
+        crate::physics::coupled::finite_or_err(
+            self.psd_from_row(&row, f, v),
+            f,
+            "rail response PSD",
+        )
     }
 
     /// The refined statistic of load `l` at speed `v_kmh` (0 if nothing beats `beat`).

@@ -346,30 +346,7 @@ pub struct TablePoint {
     pub psd: f64,
 }
 
-/// A spectrum that broke a rule, or a user CSV table that could not be read.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum SpectrumError {
-    /// A parameter broke a rule. Displays as `"{field}: {rule}, got {given}"`, e.g.
-    /// `irregularity.a: must be finite and > 0, got -1`.
-    #[error("{field}: {rule}, got {given}")]
-    Invalid {
-        /// Dotted path of the field, e.g. `irregularity.bands[3].wavelength_m`.
-        field: String,
-        /// The rule it broke.
-        rule: String,
-        /// The value given.
-        given: String,
-    },
-    /// A line of a user CSV table ([`parse_table_csv`]) could not be used. Displays as
-    /// `"table CSV line {line}: {problem}"`.
-    #[error("table CSV line {line}: {problem}")]
-    Csv {
-        /// 1-based line number in the text.
-        line: usize,
-        /// What is wrong, with the offending text.
-        problem: String,
-    },
-}
+pub use crate::error::SpectrumError;
 
 fn invalid(
     field: impl Into<String>,

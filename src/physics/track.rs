@@ -2,7 +2,7 @@
 //!
 //! The rail is cut into segments at every node — the two ends, each sleeper, and each point
 //! where a force acts or a response is wanted. Each segment contributes its exact dynamic
-//! stiffness ([`crate::beam::euler_segment`] or [`crate::beam::timoshenko_segment`]), each
+//! stiffness ([`crate::physics::beam::euler_segment`] or [`crate::physics::beam::timoshenko_segment`]), each
 //! sleeper node a support stiffness on its deflection. With 2 DOF per node `(w, θ)` the global
 //! dynamic stiffness is block-tridiagonal with 2×2 blocks; it is factorised once per frequency
 //! (block LU, no fill-in) and that factorisation serves every source point.
@@ -16,7 +16,7 @@
 //! - periodic: the rail continues on both sides as a semi-infinite periodic track, the sleeper
 //!   lattice continuing from the first and the last sleeper at the nominal spacing `a = L/N`
 //!   (N = number of sleepers) with the unscaled support. Each end node gets the exact 2×2
-//!   dynamic stiffness of that semi-infinite track ([`crate::periodic`]) added to its diagonal
+//!   dynamic stiffness of that semi-infinite track ([`crate::physics::periodic`]) added to its diagonal
 //!   block; nothing else changes, so the block solver, the dense reference and everything built
 //!   on [`Factored`] work unchanged. `[0, L]` is then a window of an infinite track.
 //!
@@ -29,8 +29,8 @@
 //! per unique length plus one O(nodes) block elimination.
 
 use crate::error::{Error, InvalidInput, Result};
-use crate::model::{Ends, Model, Rail, Support};
-use crate::periodic::{mirror, semi_infinite_stiffness};
+use crate::physics::model::{Ends, Model, Rail, Support};
+use crate::physics::periodic::{mirror, semi_infinite_stiffness};
 use crate::C64;
 
 /// Tolerance below which two node positions are merged, m.

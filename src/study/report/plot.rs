@@ -876,19 +876,7 @@ pub fn line_chart(c: &LineChart) -> String {
     let (xlog, ylog) = (c.x_scale == Scale::Log10, c.y_scale == Scale::Log10);
     let valid = |&(x, y): &(f64, f64)| finite_on(x, xlog) && finite_on(y, ylog);
 
-    let mut bounds: Option<(f64, f64, f64, f64)> = None;
-    for p in c
-        .series
-        .iter()
-        .flat_map(|s| s.points.iter())
-        .filter(|p| valid(p))
-    {
-        let (x, y) = *p;
-        bounds = Some(match bounds {
-            None => (x, x, y, y),
-            Some((a, b, cc, d)) => (a.min(x), b.max(x), cc.min(y), d.max(y)),
-        });
-    }
+    let bounds = data_bounds(c);
 
     // Legend geometry (right of the plot).
     let legend = c.series.len() > 1;
@@ -947,59 +935,104 @@ pub fn line_chart(c: &LineChart) -> String {
     draw_axes(&mut doc, f, (&xt, xm), (&yt, ym), true);
 
     for (i, s) in c.series.iter().enumerate() {
-        let colour = PALETTE[i % PALETTE.len()];
-        doc.raw("<g class=\"series\">");
-        // Segments of consecutive valid points, in pixels.
-        let mut segments: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
-        for p in &s.points {
-            if valid(p) {
-                if let Some(seg) = segments.last_mut() {
-                    seg.push((xm.map(p.0), ym.map(p.1)));
-                }
-            } else if segments.last().is_some_and(|seg| !seg.is_empty()) {
-                segments.push(Vec::new());
-            }
-        }
-        let line = s.style != SeriesStyle::Markers;
-        let markers = matches!(s.style, SeriesStyle::Markers | SeriesStyle::LineMarkers);
-        if line {
-            let dash = if s.style == SeriesStyle::Dashed {
-                " stroke-dasharray=\"6 4\""
-            } else {
-                ""
-            };
-            let mut d = String::new();
-            for seg in segments.iter().filter(|seg| seg.len() >= 2) {
-                for (k, &(x, y)) in seg.iter().enumerate() {
-                    let cmd = if k == 0 { 'M' } else { 'L' };
-                    if !d.is_empty() {
-                        d.push(' ');
-                    }
-                    let _ = write!(d, "{cmd}{} {}", num(x), num(y));
-                }
-            }
-            if !d.is_empty() {
-                doc.raw(&format!(
-                    "<path d=\"{d}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"1.6\" \
-                     stroke-linejoin=\"round\" stroke-linecap=\"round\"{dash}/>"
-                ));
-            }
-            if !markers {
-                // An isolated point would be invisible as a line: show it as a dot.
-                for seg in segments.iter().filter(|seg| seg.len() == 1) {
-                    doc.circle(seg[0].0, seg[0].1, 2.0, &format!("fill=\"{colour}\""));
-                }
-            }
-        }
-        if markers {
-            let attrs = format!("fill=\"{colour}\" stroke=\"#ffffff\" stroke-width=\"0.8\"");
-            for &(x, y) in segments.iter().flatten() {
-                doc.circle(x, y, 3.2, &attrs);
-            }
-        }
-        doc.raw("</g>");
+        draw_series(&mut doc, PALETTE[i % PALETTE.len()], s, xm, ym, valid);
     }
+    draw_annotations(&mut doc, c, f, (&xt, xm), (&yt, ym));
 
+    if legend {
+        draw_legend(&mut doc, c, &names, f, legend_w);
+    }
+    doc.finish()
+}
+
+/// The bounding box `(x0, x1, y0, y1)` of a chart's drawable points (finite, and positive
+/// on a log axis); `None` when there is none.
+fn data_bounds(c: &LineChart) -> Option<(f64, f64, f64, f64)> {
+    let (xlog, ylog) = (c.x_scale == Scale::Log10, c.y_scale == Scale::Log10);
+    let valid = |&(x, y): &(f64, f64)| finite_on(x, xlog) && finite_on(y, ylog);
+    let mut bounds: Option<(f64, f64, f64, f64)> = None;
+    for p in c
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter())
+        .filter(|p| valid(p))
+    {
+        let (x, y) = *p;
+        bounds = Some(match bounds {
+            None => (x, x, y, y),
+            Some((a, b, cc, d)) => (a.min(x), b.max(x), cc.min(y), d.max(y)),
+        });
+    }
+    bounds
+}
+
+/// One series: a path through each run of consecutive drawable points (dashed or solid),
+/// markers, and a dot for an isolated point of a line without markers.
+fn draw_series(
+    doc: &mut Doc,
+    colour: &str,
+    s: &Series,
+    xm: Map,
+    ym: Map,
+    valid: impl Fn(&(f64, f64)) -> bool,
+) {
+    doc.raw("<g class=\"series\">");
+    // Segments of consecutive valid points, in pixels.
+    let mut segments: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+    for p in &s.points {
+        if valid(p) {
+            if let Some(seg) = segments.last_mut() {
+                seg.push((xm.map(p.0), ym.map(p.1)));
+            }
+        } else if segments.last().is_some_and(|seg| !seg.is_empty()) {
+            segments.push(Vec::new());
+        }
+    }
+    let line = s.style != SeriesStyle::Markers;
+    let markers = matches!(s.style, SeriesStyle::Markers | SeriesStyle::LineMarkers);
+    if line {
+        let dash = if s.style == SeriesStyle::Dashed {
+            " stroke-dasharray=\"6 4\""
+        } else {
+            ""
+        };
+        let mut d = String::new();
+        for seg in segments.iter().filter(|seg| seg.len() >= 2) {
+            for (k, &(x, y)) in seg.iter().enumerate() {
+                let cmd = if k == 0 { 'M' } else { 'L' };
+                if !d.is_empty() {
+                    d.push(' ');
+                }
+                let _ = write!(d, "{cmd}{} {}", num(x), num(y));
+            }
+        }
+        if !d.is_empty() {
+            doc.raw(&format!(
+                "<path d=\"{d}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"1.6\" \
+                 stroke-linejoin=\"round\" stroke-linecap=\"round\"{dash}/>"
+            ));
+        }
+        if !markers {
+            // An isolated point would be invisible as a line: show it as a dot.
+            for seg in segments.iter().filter(|seg| seg.len() == 1) {
+                doc.circle(seg[0].0, seg[0].1, 2.0, &format!("fill=\"{colour}\""));
+            }
+        }
+    }
+    if markers {
+        let attrs = format!("fill=\"{colour}\" stroke=\"#ffffff\" stroke-width=\"0.8\"");
+        for &(x, y) in segments.iter().flatten() {
+            doc.circle(x, y, 3.2, &attrs);
+        }
+    }
+    doc.raw("</g>");
+}
+
+/// The annotations inside the axes' ranges: a ring at the point and its text, kept inside
+/// the frame.
+fn draw_annotations(doc: &mut Doc, c: &LineChart, f: Frame, x: (&Ticks, Map), y: (&Ticks, Map)) {
+    let (xlog, ylog) = (c.x_scale == Scale::Log10, c.y_scale == Scale::Log10);
+    let ((xt, xm), (yt, ym)) = (x, y);
     let shown: Vec<&(f64, f64, String)> = c
         .annotations
         .iter()
@@ -1032,11 +1065,6 @@ pub fn line_chart(c: &LineChart) -> String {
         }
         doc.raw("</g>");
     }
-
-    if legend {
-        draw_legend(&mut doc, c, &names, f, legend_w);
-    }
-    doc.finish()
 }
 
 /// Legend box right of the plot, top-aligned with it; entries that do not fit are summarised.
@@ -1261,7 +1289,13 @@ fn render_heatmap(h: &Heatmap, z_range: Option<(f64, f64)>) -> String {
     doc.raw("</g>");
     draw_axes(&mut doc, f, (&xt, xm), (&yt, ym), false);
 
-    // Colour bar.
+    draw_colour_bar(&mut doc, h, w, f, &zt, zm, bar_w);
+    doc.finish()
+}
+
+/// The heat map's colour bar right of the plot: the viridis steps, its axis with the z
+/// ticks, and the z label.
+fn draw_colour_bar(doc: &mut Doc, h: &Heatmap, w: f64, f: Frame, zt: &Ticks, zm: Map, bar_w: f64) {
     let bx = f.r + 18.0;
     doc.raw("<g class=\"colorbar\" shape-rendering=\"crispEdges\">");
     let seg = (f.b - f.t) / COLORBAR_STEPS as f64;
@@ -1295,7 +1329,6 @@ fn render_heatmap(h: &Heatmap, z_range: Option<(f64, f64)>) -> String {
         let rot = format!(" transform=\"rotate(-90 {} {})\"", num(x), num(y));
         doc.text(x, y, size, "middle", &rot, &h.z_label);
     }
-    doc.finish()
 }
 
 #[cfg(test)]

@@ -11,7 +11,7 @@ use faer::linalg::solvers::Solve;
 use faer::Mat;
 
 use crate::error::{Error, InvalidInput, Result};
-use crate::track::Track;
+use crate::physics::track::Track;
 use crate::C64;
 
 /// A planned modal model for a track and a set of points.
@@ -25,14 +25,31 @@ pub struct ModalPlan {
     at_points: Mat<f64>,
 }
 
+/// Most sine modes a [`ModalPlan`] takes: its system is a dense `modes × modes` complex
+/// matrix per frequency, 16·modes² bytes (4000 modes: 256 MB, and an LU of ~4e10 flops, tens
+/// of seconds per frequency on this machine); checked before anything is allocated.
+pub const MAX_MODES: usize = 4000;
+
 impl ModalPlan {
     /// Plan with `modes` sine modes for the given points, m.
     pub fn new(track: &Track, modes: usize, points: &[f64]) -> Result<Self> {
         if modes == 0 {
             return Err(InvalidInput::new("--modes", "must be at least 1", modes).into());
         }
+        if modes > MAX_MODES {
+            return Err(InvalidInput::new(
+                "--modes",
+                format!(
+                    "must be at most {MAX_MODES} (the modal system is a dense modes × modes \
+                     complex matrix: {modes} modes would need {:.1} GB)",
+                    16.0 * (modes as f64).powi(2) / 1e9
+                ),
+                modes,
+            )
+            .into());
+        }
         // The paper's method is the Euler beam with simply supported ends.
-        if track.rail.theory != crate::model::BeamTheory::Euler {
+        if track.rail.theory != crate::physics::model::BeamTheory::Euler {
             return Err(InvalidInput::new(
                 "rail.theory",
                 "must be euler for the modal method (sine modes of an Euler beam)",
@@ -40,7 +57,7 @@ impl ModalPlan {
             )
             .into());
         }
-        if track.rail.ends != crate::model::Ends::SimplySupported {
+        if track.rail.ends != crate::physics::model::Ends::SimplySupported {
             return Err(InvalidInput::new(
                 "rail.ends",
                 "must be simply_supported for the modal method (sine modes)",
@@ -49,7 +66,7 @@ impl ModalPlan {
             .into());
         }
         let l = track.length_m;
-        crate::track::check_points(points, l)?;
+        crate::physics::track::check_points(points, l)?;
         let shape = |n: usize, x: f64| ((n + 1) as f64 * std::f64::consts::PI * x / l).sin();
         let at_sleepers = Mat::from_fn(modes, track.sleepers.len(), |n, i| {
             shape(n, track.sleepers[i])

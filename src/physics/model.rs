@@ -7,9 +7,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::beam::{euler_segment, timoshenko_segment, BeamSection, Seg4};
 use crate::error::{non_negative, positive, InvalidInput};
-use crate::spectra::Spectrum;
+use crate::physics::beam::{euler_segment, timoshenko_segment, BeamSection, Seg4};
+use crate::physics::spectra::Spectrum;
 use crate::C64;
 
 /// Beam theory of the rail (MODEL.md §1).
@@ -20,7 +20,7 @@ pub enum BeamTheory {
     #[default]
     Euler,
     /// Timoshenko: shear deformation (`κGA`) and rotary inertia (`ρI = m·I/A`), exact
-    /// ([`crate::beam::timoshenko_segment`]). Uses the full `second_moment_m4`: the
+    /// ([`crate::physics::beam::timoshenko_segment`]). Uses the full `second_moment_m4`: the
     /// `inertia_factor` is off (MODEL.md §1).
     Timoshenko,
 }
@@ -35,7 +35,7 @@ pub enum Ends {
     /// The rail continues beyond `[0, L]` as a semi-infinite periodic track on each side: the
     /// sleeper lattice continues from the first and last sleeper at the nominal spacing
     /// `a = L/N` with the nominal support. Each end is replaced by the exact dynamic stiffness
-    /// of that semi-infinite track ([`crate::periodic::semi_infinite_stiffness`]), so there
+    /// of that semi-infinite track ([`crate::physics::periodic::semi_infinite_stiffness`]), so there
     /// are no end reflections; `[0, L]` is the window holding the vehicle and the points.
     Periodic,
 }
@@ -452,7 +452,7 @@ impl Support {
 /// Sleeper layout (MODEL.md §1, paper eq. 2): `N` supports at `x_i = (i − ½)L/N` on a rail of
 /// length `L`, simply supported at both ends (or, with `rail.ends = "periodic"`, the window of
 /// an infinite periodic track). Options: an explicit list of positions, and random
-/// construction-tolerance perturbations ([`crate::track::perturbed_track`]).
+/// construction-tolerance perturbations ([`crate::physics::track::perturbed_track`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Layout {
@@ -465,15 +465,15 @@ pub struct Layout {
     /// ([`Layout::spacing`]) still sets the periodic ends' lattice.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub positions_m: Option<Vec<f64>>,
-    /// Random construction tolerances for [`crate::track::perturbed_track`]. Default none.
-    /// [`crate::track::Track::from_model`] always builds the unperturbed track.
+    /// Random construction tolerances for [`crate::physics::track::perturbed_track`]. Default none.
+    /// [`crate::physics::track::Track::from_model`] always builds the unperturbed track.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub perturbation: Option<Perturbation>,
 }
 
 /// Construction tolerances: independent, zero-mean normal perturbations per sleeper,
 /// truncated at ±3 standard deviations (redrawn beyond), reproducible from a seed
-/// ([`crate::track::perturbed_track`]).
+/// ([`crate::physics::track::perturbed_track`]).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Perturbation {

@@ -11,12 +11,12 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-use crate::coupled::Coupled;
 use crate::error::InvalidInput;
-use crate::modal::ModalPlan;
-use crate::model::Model;
-use crate::study::parse_study;
-use crate::track::Track;
+use crate::physics::coupled::Coupled;
+use crate::physics::modal::ModalPlan;
+use crate::physics::model::Model;
+use crate::physics::track::Track;
+use crate::study::spec::parse_study;
 
 /// Exit code for bad input.
 pub const EXIT_INPUT: i32 = 2;
@@ -63,7 +63,7 @@ pub enum Command {
     #[command(allow_negative_numbers = true, visible_alias = "optimize")]
     Optimise(OptimiseArgs),
     /// Run study files in batch (default: the built-in study) and write their reports to
-    /// <out>/<study>/: report.md, figures/*.svg, tables/*.csv, results.json,
+    /// `<out>/<study>/`: report.md, figures/*.svg, tables/*.csv, results.json,
     /// study.resolved.json. Finished cases are kept: a killed run started again does only the
     /// rest.
     Run(RunArgs),
@@ -106,7 +106,7 @@ pub struct MergeArgs {
 }
 
 /// The built-in default study (`studies/line-types.toml`).
-pub const DEFAULT_STUDY: &str = include_str!("../studies/line-types.toml");
+pub const DEFAULT_STUDY: &str = include_str!("../../studies/line-types.toml");
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
 pub enum StatisticArg {
@@ -382,9 +382,9 @@ pub fn execute(cli: &Cli) -> Result<Vec<u8>, CliError> {
 }
 
 /// Load the study (or the paper defaults).
-pub fn load_study(study: Option<&Path>) -> Result<crate::study::StudySpec, CliError> {
+pub fn load_study(study: Option<&Path>) -> Result<crate::study::spec::StudySpec, CliError> {
     match study {
-        None => Ok(crate::study::StudySpec::default()),
+        None => Ok(crate::study::spec::StudySpec::default()),
         Some(p) => {
             let text = read_text(p, "--study")?;
             parse_study(&text).map_err(|e| CliError::input(format!("--study {}: {e}", p.display())))
@@ -484,7 +484,7 @@ fn receptance(a: &ReceptanceArgs) -> Result<Vec<u8>, CliError> {
                 ));
             }
             let plan = track.plan(&[a.at, from])?;
-            let mut fact = crate::track::Factored::empty(&plan);
+            let mut fact = crate::physics::track::Factored::empty(&plan);
             for &f in &freqs {
                 fact.refactor(2.0 * std::f64::consts::PI * f)?;
                 rows.push((f, fact.receptance(0, 1)?));
@@ -505,7 +505,7 @@ fn receptance(a: &ReceptanceArgs) -> Result<Vec<u8>, CliError> {
     let mut out = String::with_capacity(rows.len() * 64);
     out.push_str("frequency_hz,re_m_per_n,im_m_per_n,abs_m_per_n\n");
     for (f, r) in rows {
-        crate::coupled::finite_or_err(r.norm(), f, "receptance")?;
+        crate::physics::coupled::finite_or_err(r.norm(), f, "receptance")?;
         out.push_str(&format!("{f},{:e},{:e},{:e}\n", r.re, r.im, r.norm()));
     }
     Ok(out.into_bytes())
@@ -637,10 +637,10 @@ pub fn parse_band(flag: &str, s: &str) -> Result<[f64; 2], CliError> {
 /// The study's envelope with the flags applied; errors name the flag.
 pub fn envelope_from_args(
     a: &EnvelopeArgs,
-    base: &crate::objective::Envelope,
+    base: &crate::design::objective::Envelope,
     model: &Model,
-) -> Result<crate::objective::Envelope, CliError> {
-    use crate::objective::{PositionStat, Statistic};
+) -> Result<crate::design::objective::Envelope, CliError> {
+    use crate::design::objective::{PositionStat, Statistic};
     let mut env = base.clone();
     if let Some(s) = &a.loads {
         env.loads = s.split(',').map(|t| t.trim().to_string()).collect();
@@ -725,7 +725,7 @@ pub fn progress_bar(len: usize, what: &str) -> indicatif::ProgressBar {
 /// Counts from `--sleepers` or the study's `[search] sleepers`, each checked.
 fn counts_from(
     flag: Option<&String>,
-    spec: &crate::study::StudySpec,
+    spec: &crate::study::spec::StudySpec,
 ) -> Result<Vec<usize>, CliError> {
     let counts = match flag {
         Some(s) => parse_counts("--sleepers", s)?,
@@ -742,10 +742,10 @@ fn sweep_cmd(a: &SweepArgs) -> Result<Vec<u8>, CliError> {
     let spec = load_study(a.envelope.study.as_deref())?;
     let counts = counts_from(a.sleepers.as_ref(), &spec)?;
     let env = envelope_from_args(&a.envelope, &spec.envelope, &spec.model)?;
-    let ev = crate::objective::Evaluator::new(&spec.model, &env)?;
+    let ev = crate::design::objective::Evaluator::new(&spec.model, &env)?;
     let pb = progress_bar(counts.len(), "sweep");
     let sweep = with_threads(a.envelope.threads, || {
-        crate::search::sweep(&ev, &counts, &|| pb.inc(1))
+        crate::design::search::sweep(&ev, &counts, &|| pb.inc(1))
     })??;
     pb.finish_and_clear();
     Ok(sweep_csv(&sweep, env.statistic).into_bytes())
@@ -754,10 +754,10 @@ fn sweep_cmd(a: &SweepArgs) -> Result<Vec<u8>, CliError> {
 fn decay_cmd(a: &DecayArgs) -> Result<Vec<u8>, CliError> {
     let mut model = load_model(a.study.as_deref())?;
     apply_sleepers(&mut model, a.sleepers)?;
-    let opts = crate::decay::En15461Options {
+    let opts = crate::design::decay::En15461Options {
         positions: a.positions,
         rail_length_m: a.rail_length,
-        ..crate::decay::En15461Options::default()
+        ..crate::design::decay::En15461Options::default()
     };
     opts.validate().map_err(|e| {
         let flag = match e.field.as_str() {
@@ -767,8 +767,8 @@ fn decay_cmd(a: &DecayArgs) -> Result<Vec<u8>, CliError> {
         };
         CliError::input(format!("{flag}: {}, got {}", e.rule, e.given))
     })?;
-    let bands = crate::decay::en15461(&model, &opts)?;
-    Ok(crate::decay::decay_csv(&bands).into_bytes())
+    let bands = crate::design::decay::en15461(&model, &opts)?;
+    Ok(crate::design::decay::decay_csv(&bands).into_bytes())
 }
 
 /// Decay-rate check of one count: EN 15461 mean over the bands inside the objective band,
@@ -785,11 +785,11 @@ pub struct DecayCheck {
 /// What `optimise` reports.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct OptimiseReport {
-    pub envelope: crate::objective::Envelope,
-    pub sweep: crate::search::Sweep,
+    pub envelope: crate::design::objective::Envelope,
+    pub sweep: crate::design::search::Sweep,
     pub valleys: Vec<usize>,
     pub peaks: Vec<usize>,
-    pub refined: Vec<crate::search::RefinedDesign>,
+    pub refined: Vec<crate::design::search::RefinedDesign>,
     pub verification: Vec<DecayCheck>,
     /// The best count decays faster than the worst by EN 15461.
     pub en15461_agrees: bool,
@@ -807,7 +807,8 @@ pub fn decay_check(
 ) -> Result<DecayCheck, CliError> {
     let mut m = model.clone();
     m.layout.sleepers = n;
-    let bands = crate::decay::en15461(&m, &crate::decay::En15461Options::default())?;
+    let bands =
+        crate::design::decay::en15461(&m, &crate::design::decay::En15461Options::default())?;
     let inside: Vec<f64> = bands
         .iter()
         .filter(|b| b.band_hz >= band[0] * 0.999 && b.band_hz <= band[1] * 1.001)
@@ -818,7 +819,7 @@ pub fn decay_check(
     } else {
         inside.iter().sum::<f64>() / inside.len() as f64
     };
-    let eq9 = crate::report::eq9_decay(model, n)?;
+    let eq9 = crate::design::decay::eq9_decay(model, n)?;
     Ok(DecayCheck {
         sleepers: n,
         role: role.to_string(),
@@ -836,16 +837,16 @@ fn optimise_cmd(a: &OptimiseArgs) -> Result<Vec<u8>, CliError> {
     if top == 0 {
         return Err(CliError::input("--top: must be at least 1, got 0"));
     }
-    let ev = crate::objective::Evaluator::new(&spec.model, &env)?;
+    let ev = crate::design::objective::Evaluator::new(&spec.model, &env)?;
     let pb = progress_bar(counts.len() + top, "optimise");
     let report = with_threads(
         a.envelope.threads,
         || -> Result<OptimiseReport, CliError> {
-            let sweep = crate::search::sweep(&ev, &counts, &|| pb.inc(1))?;
+            let sweep = crate::design::search::sweep(&ev, &counts, &|| pb.inc(1))?;
             let refined = if spec.search.refine.is_empty() {
                 Vec::new()
             } else {
-                crate::search::refine_best(
+                crate::design::search::refine_best(
                     &ev,
                     &sweep,
                     &spec.search.refine,
@@ -938,7 +939,9 @@ pub fn optimise_markdown(r: &OptimiseReport) -> String {
             "No continuous variables named (study `[[search.refine]]`).\n"
         );
     } else {
-        s.push_str(&crate::figures::refinement_table(&r.refined));
+        s.push_str(&crate::study::report::markdown::refinement_table(
+            &r.refined,
+        ));
         let _ = writeln!(s);
     }
     let _ = writeln!(s, "## Verification by decay rate\n");
@@ -965,7 +968,10 @@ pub fn optimise_markdown(r: &OptimiseReport) -> String {
 }
 
 /// The sweep CSV: the contract columns first, then more.
-pub fn sweep_csv(sweep: &crate::search::Sweep, stat: crate::objective::Statistic) -> String {
+pub fn sweep_csv(
+    sweep: &crate::design::search::Sweep,
+    stat: crate::design::objective::Statistic,
+) -> String {
     let mut out = String::from(
         "sleepers,spacing_m,worst_peak_m2_per_hz,peak_frequency_hz,worst_speed_kmh,worst_load,rank,\
 f_pp_hz,worst_position_offset_m,extremum,statistic,statistic_unit\n",
@@ -996,8 +1002,10 @@ f_pp_hz,worst_position_offset_m,extremum,statistic,statistic_unit\n",
 }
 
 /// Load and resolve study files (or the built-in one); names must be unique.
-pub fn resolve_studies(paths: &[PathBuf]) -> Result<Vec<crate::study::ResolvedStudy>, CliError> {
-    let mut out: Vec<crate::study::ResolvedStudy> = Vec::new();
+pub fn resolve_studies(
+    paths: &[PathBuf],
+) -> Result<Vec<crate::study::spec::ResolvedStudy>, CliError> {
+    let mut out: Vec<crate::study::spec::ResolvedStudy> = Vec::new();
     if paths.is_empty() {
         let spec = parse_study(DEFAULT_STUDY)
             .map_err(|e| CliError::failure(format!("built-in study: {e}")))?;
@@ -1035,10 +1043,13 @@ struct Bars {
 }
 
 impl Bars {
-    fn new(studies: &[crate::study::ResolvedStudy], shard: Option<crate::batch::Shard>) -> Self {
+    fn new(
+        studies: &[crate::study::spec::ResolvedStudy],
+        shard: Option<crate::study::batch::Shard>,
+    ) -> Self {
         let multi =
             indicatif::MultiProgress::with_draw_target(indicatif::ProgressDrawTarget::stderr());
-        let all = crate::batch::enumerate_cases(studies);
+        let all = crate::study::batch::enumerate_cases(studies);
         let mine: Vec<_> = all
             .iter()
             .enumerate()
@@ -1062,7 +1073,7 @@ impl Bars {
     }
 }
 
-impl crate::batch::Progress for Bars {
+impl crate::study::batch::Progress for Bars {
     fn case_done(&self, study: usize) {
         self.total.inc(1);
         if let Some(b) = self.per.get(study) {
@@ -1077,12 +1088,12 @@ impl crate::batch::Progress for Bars {
 }
 
 fn render_files(
-    r: &crate::report::StudyResults,
+    r: &crate::study::results::StudyResults,
 ) -> crate::error::Result<std::collections::BTreeMap<PathBuf, Vec<u8>>> {
-    crate::report::render(r)
+    crate::study::report::render(r)
 }
 
-fn summary_text(s: &crate::batch::RunSummary, out: &Path) -> String {
+fn summary_text(s: &crate::study::batch::RunSummary, out: &Path) -> String {
     let mut t = format!(
         "cases: {} in all, {} in this run, {} reused, {} computed\n",
         s.cases_total, s.cases_in_shard, s.cases_reused, s.cases_computed
@@ -1101,7 +1112,7 @@ fn run_cmd(a: &RunArgs) -> Result<Vec<u8>, CliError> {
     let shard = a
         .shard
         .as_deref()
-        .map(crate::batch::Shard::parse)
+        .map(crate::study::batch::Shard::parse)
         .transpose()?;
     if a.out.is_file() {
         return Err(CliError::input(format!(
@@ -1111,7 +1122,7 @@ fn run_cmd(a: &RunArgs) -> Result<Vec<u8>, CliError> {
     }
     let bars = Bars::new(&studies, shard);
     let summary = with_threads(a.threads, || {
-        crate::batch::run(&studies, &a.out, shard, &bars, &render_files)
+        crate::study::batch::run(&studies, &a.out, shard, &bars, &render_files)
     })??;
     bars.total.finish_and_clear();
     for b in &bars.per {
@@ -1131,7 +1142,7 @@ fn merge_cmd(a: &MergeArgs) -> Result<Vec<u8>, CliError> {
         }
     }
     let summary = with_threads(a.threads, || {
-        crate::batch::merge(&studies, &a.from, &a.out, &render_files)
+        crate::study::batch::merge(&studies, &a.from, &a.out, &render_files)
     })??;
     Ok(summary_text(&summary, &a.out).into_bytes())
 }

@@ -1,7 +1,7 @@
 //! Track decay rates (MODEL.md §6, paper §6): how fast rail vibration dies away along the rail,
 //! in dB/m.
 //!
-//! Two quantities, both from the exact track receptance of [`crate::track`]:
+//! Two quantities, both from the exact track receptance of [`crate::physics::track`]:
 //!
 //! 1. **EN 15461 track decay rate** per one-third-octave band ([`en15461`],
 //!    [`en15461_track`], [`en15461_track_at`], [`en15461_from_fn`]), Formula 1 of
@@ -47,10 +47,10 @@
 
 use std::f64::consts::PI;
 
-use crate::coupled::{speed_transfer, Coupled};
 use crate::error::{Error, InvalidInput, Result};
-use crate::model::{Layout, Model};
-use crate::track::{Factored, Track};
+use crate::physics::coupled::{speed_transfer, Coupled};
+use crate::physics::model::{Layout, Model};
+use crate::physics::track::{Factored, Track};
 use crate::C64;
 
 /// The constant of EN 15461 Formula 1, dB: `10·lg e = 4.3429…` rounded as the standard
@@ -895,6 +895,23 @@ pub fn decay_csv(bands: &[BandDecay]) -> String {
         ));
     }
     s
+}
+
+/// The paper's eq. 9 decay rates of the model with `n` sleepers, as its Fig. 7: rms over
+/// 40–80 km/h, the empty car (the model's first load case, AW0 by default).
+pub fn eq9_decay(model: &Model, n: usize) -> Result<CoupledDecay> {
+    let mut m = model.clone();
+    m.layout.sleepers = n;
+    let opts = CoupledDecayOptions {
+        load: m
+            .loads
+            .0
+            .first()
+            .map(|l| l.name.clone())
+            .unwrap_or_default(),
+        ..CoupledDecayOptions::default()
+    };
+    coupled_decay(&m, &opts)
 }
 
 #[cfg(test)]

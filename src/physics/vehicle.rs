@@ -5,7 +5,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::model::Vehicle;
+use crate::physics::model::Vehicle;
 use crate::C64;
 
 /// Number of degrees of freedom.

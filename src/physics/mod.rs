@@ -1,0 +1,14 @@
+//! The physics of one track and one vehicle: parameter data, exact rail segments, the track
+//! solve, periodic ends, the paper's modal method, the 10-DOF vehicle, Hertz contact, the
+//! wheel–rail coupling and the irregularity spectra. No I/O, and nothing here knows about
+//! envelopes, sweeps or studies (the layers above).
+
+pub mod beam;
+pub mod contact;
+pub mod coupled;
+pub mod modal;
+pub mod model;
+pub mod periodic;
+pub mod spectra;
+pub mod track;
+pub mod vehicle;

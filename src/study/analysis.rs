@@ -1,0 +1,236 @@
+//! Finishing a study: the steps that need every count of a line type — ranking, refinement
+//! of the best counts, the decay-rate check of every count and the verification of the
+//! ranking with decay rates, the recommendation — and the extra curves of the figures.
+//! [`finish`] computes a plain [`StudyResults`] value; rendering it is
+//! [`crate::study::report`]'s job and computes no physics.
+
+use std::fmt::Write as _;
+
+use rayon::prelude::*;
+
+use crate::design::decay::eq9_decay;
+use crate::design::objective::Evaluator;
+use crate::design::search::{assemble, refine_best, Sweep};
+use crate::error::Result;
+use crate::physics::coupled::Coupled;
+use crate::study::results::{
+    CaseResult, DecayRow, DecayStatus, LineResult, Recommendation, StudyResults, Verification,
+};
+use crate::study::spec::{DecayRequirement, ResolvedLineType, ResolvedStudy};
+
+fn decay_status(line: &ResolvedLineType, n: usize, rows: &[DecayRow]) -> DecayStatus {
+    let [lo, hi] = line.envelope.band_hz;
+    let inside: Vec<&DecayRow> = rows
+        .iter()
+        .filter(|r| r.band_hz >= lo * 0.999 && r.band_hz <= hi * 1.001)
+        .collect();
+    let mean = if inside.is_empty() {
+        0.0
+    } else {
+        inside.iter().map(|r| r.decay_db_per_m).sum::<f64>() / inside.len() as f64
+    };
+    let (min, min_band) = inside
+        .iter()
+        .map(|r| (r.decay_db_per_m, r.band_hz))
+        .fold((f64::INFINITY, 0.0), |a, b| if b.0 < a.0 { b } else { a });
+    let (pass, note) = match &line.decay {
+        None => (None, String::new()),
+        Some(DecayRequirement::MinMean { min_db_per_m }) => (
+            Some(mean >= *min_db_per_m),
+            format!("mean {mean:.2} dB/m vs ≥ {min_db_per_m} dB/m"),
+        ),
+        Some(DecayRequirement::Tsi {}) => {
+            let fails: Vec<String> = inside
+                .iter()
+                .filter(|r| r.limit_db_per_m.is_some_and(|l| r.decay_db_per_m < l))
+                .map(|r| format!("{} Hz", r.band_hz))
+                .collect();
+            if fails.is_empty() {
+                (Some(true), "every band at or above the TSI curve".into())
+            } else {
+                (
+                    Some(false),
+                    format!("below the TSI curve at {}", fails.join(", ")),
+                )
+            }
+        }
+    };
+    DecayStatus {
+        sleepers: n,
+        mean_in_band_db_per_m: mean,
+        min_in_band_db_per_m: if min.is_finite() { min } else { 0.0 },
+        min_band_hz: min_band,
+        pass,
+        note,
+    }
+}
+
+/// The recommendation: among counts passing the decay requirement, the fewest sleepers whose
+/// objective is within `margin` of the best passing count (or below `acceptable`).
+fn recommend(
+    line: &ResolvedLineType,
+    sweep: &Sweep,
+    status: &[DecayStatus],
+) -> Option<Recommendation> {
+    let passing: Vec<usize> = sweep
+        .rows
+        .iter()
+        .zip(status)
+        .filter(|(_, s)| s.pass != Some(false))
+        .map(|(r, _)| r.sleepers)
+        .collect();
+    let row = |n: usize| sweep.rows.iter().find(|r| r.sleepers == n);
+    let best = sweep
+        .ranked()
+        .into_iter()
+        .find(|r| passing.contains(&r.sleepers))?;
+    let limit = (best.result.value * (1.0 + line.margin)).max(line.acceptable.unwrap_or(0.0));
+    let pick = passing
+        .iter()
+        .copied()
+        .filter_map(row)
+        .filter(|r| r.result.value <= limit)
+        .min_by_key(|r| r.sleepers)?;
+    let l = sweep.rows[0].spacing_m * sweep.rows[0].sleepers as f64;
+    let spk = 1000.0 * pick.sleepers as f64 / l;
+    let unit = line.envelope.statistic.unit_label();
+    let mut reason = if pick.sleepers == best.sleepers {
+        format!(
+            "{} sleepers (a = {:.3} m) have the lowest worst-case objective, {:.3e} {unit}",
+            pick.sleepers, pick.spacing_m, pick.result.value
+        )
+    } else {
+        format!(
+            "{} sleepers (a = {:.3} m) are the fewest within the margin: worst case {:.3e} {unit}, \
+             {:+.1} % against the best count {} ({:.3e}), saving {:.0} sleepers per km",
+            pick.sleepers,
+            pick.spacing_m,
+            pick.result.value,
+            100.0 * (pick.result.value / best.result.value - 1.0),
+            best.sleepers,
+            best.result.value,
+            1000.0 * (best.sleepers as f64 - pick.sleepers as f64) / l
+        )
+    };
+    let _ = write!(
+        reason,
+        "; margin rule: within {:.0} % of the best",
+        100.0 * line.margin
+    );
+    if let Some(a) = line.acceptable {
+        let _ = write!(reason, " or below {a:.3e} {unit}");
+    }
+    if line.decay.is_some() {
+        let s = &status[sweep
+            .rows
+            .iter()
+            .position(|r| r.sleepers == pick.sleepers)
+            .unwrap_or(0)];
+        let _ = write!(reason, "; decay check passed ({})", s.note);
+    }
+    let _ = write!(
+        reason,
+        "; worst case at {:.0} km/h, {}, {:.1} Hz",
+        pick.result.worst.speed_kmh, pick.result.worst.load, pick.result.worst.frequency_hz
+    );
+    Some(Recommendation {
+        sleepers: pick.sleepers,
+        spacing_m: pick.spacing_m,
+        sleepers_per_km: spk,
+        reason,
+    })
+}
+
+fn verify(s: &ResolvedStudy, sweep: &Sweep, decay: &[DecayStatus]) -> Result<Verification> {
+    let ranked = sweep.ranked();
+    let (best, worst) = (ranked[0].sleepers, ranked[ranked.len() - 1].sleepers);
+    let mean = |n: usize| {
+        decay
+            .iter()
+            .find(|d| d.sleepers == n)
+            .map_or(0.0, |d| d.mean_in_band_db_per_m)
+    };
+    let eq9 = |n: usize| eq9_decay(&s.model, n);
+    let (b, w) = (eq9(best)?, eq9(worst)?);
+    Ok(Verification {
+        best,
+        worst,
+        best_en15461_mean_db_per_m: mean(best),
+        worst_en15461_mean_db_per_m: mean(worst),
+        en15461_agrees: mean(best) > mean(worst),
+        eq9_agrees: b.rms_db_per_m > w.rms_db_per_m,
+        best_eq9_rms_db_per_m: b.rms_db_per_m,
+        worst_eq9_rms_db_per_m: w.rms_db_per_m,
+        best_eq9: b.per_speed,
+        worst_eq9: w.per_speed,
+    })
+}
+
+/// Finish a study from its cases (`cases[line][i]` in count order).
+pub fn finish(s: &ResolvedStudy, cases: Vec<Vec<CaseResult>>) -> Result<StudyResults> {
+    let lines = s
+        .line_types
+        .par_iter()
+        .zip(cases)
+        .map(|(line, lc)| -> Result<LineResult> {
+            let decay: Vec<Vec<DecayRow>> = lc.iter().map(|c| c.decay.clone()).collect();
+            let sweep = assemble(&s.model, lc.into_iter().map(|c| c.design).collect());
+            let decay_status: Vec<DecayStatus> = sweep
+                .rows
+                .iter()
+                .zip(&decay)
+                .map(|(r, d)| decay_status(line, r.sleepers, d))
+                .collect();
+            let refined = if s.refine.is_empty() {
+                Vec::new()
+            } else {
+                let ev = Evaluator::new(&s.model, &line.envelope)?;
+                refine_best(&ev, &sweep, &s.refine, s.top, s.max_iters)?
+            };
+            let verification = verify(s, &sweep, &decay_status)?;
+            let recommendation = recommend(line, &sweep, &decay_status);
+            Ok(LineResult {
+                line: line.clone(),
+                sweep,
+                decay,
+                decay_status,
+                refined,
+                verification,
+                recommendation,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let f = &s.figures;
+    let load = s.model.load(f.load.as_deref().unwrap_or("AW0"))?.clone();
+    let psd_curves = f
+        .sleepers
+        .par_iter()
+        .map(|&n| -> Result<(usize, Vec<(f64, f64)>)> {
+            let mut m = s.model.clone();
+            m.layout.sleepers = n;
+            let freqs: Vec<f64> = (0..=1500).map(|i| 500.0 + i as f64).collect();
+            let c = Coupled::new(
+                &m,
+                m.vehicle_x(),
+                &[m.observation_x()],
+                std::slice::from_ref(&load),
+            )?;
+            let g = c.psd_curve(&m, &freqs, f.speed_kmh / 3.6, 0, 0)?;
+            Ok((n, freqs.into_iter().zip(g).collect()))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let paper_pair = if f.paper_note {
+        [75usize, 88]
+            .par_iter()
+            .map(|&n| -> Result<(usize, f64)> { Ok((n, eq9_decay(&s.model, n)?.rms_db_per_m)) })
+            .collect::<Result<Vec<_>>>()?
+    } else {
+        Vec::new()
+    };
+    Ok(StudyResults {
+        study: s.clone(),
+        lines,
+        psd_curves,
+        paper_pair,
+    })
+}

@@ -1,0 +1,337 @@
+//! The report's Markdown (`report.md`). Pure: a function of a finished study.
+
+use std::fmt::Write as _;
+
+use crate::study::results::{line_loads, LineResult, StudyResults};
+
+/// The report's Markdown.
+pub fn markdown(r: &StudyResults) -> String {
+    let mut s = String::new();
+    let st = &r.study;
+    let m = &st.model;
+    let _ = writeln!(s, "# Sleeper spacing study: {}\n", st.name);
+    let _ = writeln!(
+        s,
+        "Rail {} m, simply supported, sleepers at (i − ½)L/N; EI = {:.4e} N·m², m = {} kg/m; \
+pads K_p = {:.3e} N/m, C_p = {:.3e} N·s/m; input {}; 10-DOF half metro car, linearised Hertz \
+contact. The resolved study (every default filled in) is `study.resolved.json`; all numbers are \
+in `results.json` and `tables/`.\n",
+        m.layout.length_m,
+        m.rail.bending_stiffness(),
+        m.rail.mass_per_length_kg_per_m,
+        m.support.pad_stiffness_n_per_m,
+        m.support.pad_damping_n_s_per_m,
+        m.irregularity.label()
+    );
+    let _ = writeln!(s, "## Recommendations\n");
+    let _ = writeln!(
+        s,
+        "| line type | sleepers | spacing (m) | sleepers per km | reason |"
+    );
+    let _ = writeln!(s, "|---|---:|---:|---:|---|");
+    for l in &r.lines {
+        match &l.recommendation {
+            Some(rec) => {
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {:.3} | {:.0} | {} |",
+                    l.line.name, rec.sleepers, rec.spacing_m, rec.sleepers_per_km, rec.reason
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    s,
+                    "| {} | – | – | – | no count passes the decay requirement |",
+                    l.line.name
+                );
+            }
+        }
+    }
+    let _ = writeln!(s, "\n![PSD curves](figures/fig2_psd.svg)\n");
+    for l in &r.lines {
+        line_section(&mut s, r, l);
+    }
+    if st.figures.paper_note {
+        paper_note(&mut s, r);
+    }
+    s
+}
+
+fn line_section(s: &mut String, r: &StudyResults, l: &LineResult) {
+    let e = &l.line.envelope;
+    let name = &l.line.name;
+    let unit = e.statistic.unit_label();
+    let loads = line_loads(&r.study, &l.line);
+    let _ = writeln!(s, "## Line type `{name}`: {}\n", l.line.description);
+    let _ = writeln!(
+        s,
+        "Envelope: speeds {}–{} km/h ({} speeds), loads {}{}, band {}–{} Hz on a {} Hz grid, \
+{} position(s) across a bay ({:?}), statistic `{:?}` ({unit}), refined: {}.\n",
+        e.speeds_kmh.first().copied().unwrap_or(0.0),
+        e.speeds_kmh.last().copied().unwrap_or(0.0),
+        e.speeds_kmh.len(),
+        loads.join(", "),
+        if e.load_weights.is_empty() {
+            String::new()
+        } else {
+            format!(" (weights {:?})", e.load_weights)
+        },
+        e.band_hz[0],
+        e.band_hz[1],
+        e.df_hz,
+        e.positions,
+        e.position_stat,
+        e.statistic,
+        e.refine
+    );
+    if let Some(rec) = &l.recommendation {
+        let _ = writeln!(
+            s,
+            "**Recommendation: {} sleepers on {} m, spacing {:.3} m ({:.0} per km).** {}.\n",
+            rec.sleepers,
+            r.study.model.layout.length_m,
+            rec.spacing_m,
+            rec.sleepers_per_km,
+            rec.reason
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "**No recommendation: no count passes the decay requirement.**\n"
+        );
+    }
+    ranking_table(s, r, l, unit);
+    let _ = writeln!(
+        s,
+        "\n▽ valley, △ peak of the objective against the count. Valleys: {:?}; peaks: {:?}.\n",
+        l.sweep.valleys(),
+        l.sweep.peaks()
+    );
+    if !l.refined.is_empty() {
+        let _ = writeln!(s, "Refinement of the best counts (argmin):\n");
+        s.push_str(&refinement_table(&l.refined));
+        let _ = writeln!(s);
+    }
+    let v = &l.verification;
+    let yes = |b: bool| if b { "agrees" } else { "does not agree" };
+    let _ = writeln!(
+        s,
+        "Verification with decay rates: best count {} vs worst count {}: EN 15461 mean in band \
+{:.2} vs {:.2} dB/m ({}); paper eq. 9 rms over 40–80 km/h {:.2} vs {:.2} dB/m ({}). A faster \
+decay should go with a lower response.\n",
+        v.best,
+        v.worst,
+        v.best_en15461_mean_db_per_m,
+        v.worst_en15461_mean_db_per_m,
+        yes(v.en15461_agrees),
+        v.best_eq9_rms_db_per_m,
+        v.worst_eq9_rms_db_per_m,
+        yes(v.eq9_agrees)
+    );
+    figure_links(s, l, &loads);
+}
+
+/// The ranked table of a line type: rank, count, spacing, objective, margin to the best,
+/// f_pp, where the worst case is, the decay check.
+fn ranking_table(s: &mut String, r: &StudyResults, l: &LineResult, unit: &str) {
+    let _ = writeln!(
+        s,
+        "| rank | sleepers | spacing (m) | per km | worst case ({unit}) | margin to best | f_pp (Hz) | worst at | decay check |"
+    );
+    let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---|---|");
+    let best = l.sweep.ranked().first().map_or(1.0, |row| row.result.value);
+    let length = r.study.model.layout.length_m;
+    for row in l.sweep.ranked() {
+        let w = &row.result.worst;
+        let d = l.decay_status.iter().find(|d| d.sleepers == row.sleepers);
+        let check = match d {
+            Some(d) => match d.pass {
+                Some(true) => format!("pass (mean {:.2} dB/m)", d.mean_in_band_db_per_m),
+                Some(false) => format!("**fail**: {}", d.note),
+                None => format!(
+                    "mean {:.2}, min {:.2} dB/m at {} Hz",
+                    d.mean_in_band_db_per_m, d.min_in_band_db_per_m, d.min_band_hz
+                ),
+            },
+            None => String::new(),
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {}{} | {:.4} | {:.0} | {:.3e} | {:+.1} % | {:.0} | {:.0} km/h, {}, +{:.3} m, {:.1} Hz | {} |",
+            row.rank,
+            row.sleepers,
+            match row.extremum.as_str() {
+                "valley" => " ▽",
+                "peak" => " △",
+                _ => "",
+            },
+            row.spacing_m,
+            1000.0 * row.sleepers as f64 / length,
+            row.result.value,
+            100.0 * (row.result.value / best - 1.0),
+            row.f_pp_hz,
+            w.speed_kmh,
+            w.load,
+            w.position_offset_m,
+            w.frequency_hz,
+            check
+        );
+    }
+}
+
+/// The links to a line type's figures and tables.
+fn figure_links(s: &mut String, l: &LineResult, loads: &[String]) {
+    let name = &l.line.name;
+    let _ = writeln!(s, "Figures:\n");
+    let _ = writeln!(
+        s,
+        "![worst case against count](figures/{name}_fig6_worst_vs_count.svg)\n"
+    );
+    let _ = writeln!(
+        s,
+        "![against speed](figures/{name}_fig3_peak_vs_speed.svg)\n"
+    );
+    let _ = writeln!(s, "![against load](figures/{name}_fig4_peak_vs_load.svg)\n");
+    for load in loads {
+        let _ = writeln!(s, "![map {load}](figures/{name}_fig5_map_{load}.svg)\n");
+    }
+    let _ = writeln!(s, "![decay eq. 9](figures/{name}_fig7_decay_eq9.svg)\n");
+    let _ = writeln!(s, "![EN 15461](figures/{name}_en15461.svg)\n");
+    if l.line.cost_per_sleeper.is_some() {
+        let _ = writeln!(s, "![cost](figures/{name}_cost.svg)\n");
+    }
+    let _ = writeln!(
+        s,
+        "Tables: `tables/{name}_ranking.csv`, `tables/{name}_grid.csv`, `tables/{name}_decay_en15461.csv`, `tables/{name}_refinement.csv`.\n"
+    );
+}
+
+/// The refinements as a Markdown table (variables, objective before and after, solver,
+/// iterations and argmin's termination reason).
+pub fn refinement_table(refined: &[crate::design::search::RefinedDesign]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "| sleepers | best variables | before | after | solver | iterations | termination |"
+    );
+    let _ = writeln!(s, "|---:|---|---:|---:|---|---:|---|");
+    for d in refined {
+        let vars: Vec<String> = d
+            .params
+            .iter()
+            .map(|(n, v)| format!("{n} = {v:.4e}"))
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.3e} | {:.3e} | {} | {} | {} |",
+            d.sleepers,
+            vars.join(", "),
+            d.baseline_value,
+            d.value,
+            d.solver,
+            d.iterations,
+            d.termination
+        );
+    }
+    s
+}
+
+fn paper_note(s: &mut String, r: &StudyResults) {
+    let paper = [75usize, 83, 87, 89, 91, 93];
+    let _ = writeln!(s, "## Paper reproduction note\n");
+    for l in &r.lines {
+        let valleys = l.sweep.valleys();
+        let common: Vec<usize> = paper
+            .iter()
+            .copied()
+            .filter(|n| valleys.contains(n))
+            .collect();
+        let _ =
+            writeln!(
+            s,
+            "- Line type `{}`: valleys of the worst-case curve {:?}; the paper's optimal counts \
+{:?}; in common {:?}. The paper's 88 (a peak of its Fig. 6) is {} here.",
+            l.line.name,
+            valleys,
+            paper,
+            common,
+            if l.sweep.peaks().contains(&88) { "a peak too" } else { "not a peak" }
+        );
+    }
+    let peaks: Vec<String> = r
+        .psd_curves
+        .iter()
+        .map(|(n, pts)| {
+            let f = pts
+                .iter()
+                .copied()
+                .fold((0.0, 0.0), |a: (f64, f64), b| if b.1 > a.1 { b } else { a })
+                .0;
+            format!(
+                "{:.0} Hz at {:.3} m (f_pp {:.0} Hz)",
+                f,
+                r.study.model.layout.length_m / *n as f64,
+                r.study
+                    .model
+                    .rail
+                    .pinned_pinned_hz(r.study.model.layout.length_m / *n as f64)
+            )
+        })
+        .collect();
+    let all_valleys = r.lines.iter().all(|l| {
+        let v = l.sweep.valleys();
+        paper
+            .iter()
+            .all(|n| v.contains(n) || !l.sweep.rows.iter().any(|row| row.sleepers == *n))
+    });
+    let _ = writeln!(
+        s,
+        "- Where it matches: the PSD peaks of the figure counts lie at {}: the pinned–pinned \
+resonance sets the peak frequency, falling as the spacing grows (paper Fig. 2). The paper's \
+optimal counts {:?} {} valleys of the worst-case curve here.",
+        peaks.join(", "),
+        paper,
+        if all_valleys {
+            "are all"
+        } else {
+            "are not all"
+        }
+    );
+    let _ = writeln!(
+        s,
+        "- Why odd counts win with the paper's geometry: sleepers sit at (i − ½)L/N, so for odd N a \
+sleeper is under the rail midpoint, where the response is observed and the car is centred; the \
+pinned–pinned mode has a node there. For even N the midpoint is mid-span, at the mode's \
+antinode. The alternation is a property of where the response is read, not of the spacing: with \
+the position envelope (vehicle and observation point moved together across a bay) it mostly \
+disappears (see a study with `positions = 4`).\n\
+- Where it differs and why: (1) the paper names neither its irregularity spectrum nor its \
+contact constant; this study uses the Sato roughness A = 4.15e-8 and G = 4.57·R^−0.149·1e-8 \
+(MODEL.md), so absolute PSD levels are not the paper's; (2) the paper's eq. 5 sums the whole \
+vehicle's weight into the contact load; here P is the static load of one wheel (1/8 of it), \
+which makes K_H smaller by 8^{{1/3}} = 2 and lowers the wheel–rail contact resonance (it scales \
+with √K_H); (3) the four wheels' phases give the PSD a comb of period \
+V/(x₁ − x₄) (1.2 Hz at 80 km/h), so the peak of one sleeper count depends on where the wheels \
+stand in their bays; the objective resolves the comb (sub-grid search and Brent polish), which \
+the paper's plots at coarse resolution cannot; (4) the paper's Fig. 7 finds a faster decay for \
+75 than for 88 sleepers; here eq. 9 (rms over 40–80 km/h, first load case) gives {}. A decay \
+rate measures propagation along the rail, the objective the response at one point, so the two \
+need not order the counts the same way.\n",
+        if r.paper_pair.len() == 2 {
+            format!(
+                "{:.2} dB/m for {} and {:.2} dB/m for {} sleepers ({})",
+                r.paper_pair[0].1,
+                r.paper_pair[0].0,
+                r.paper_pair[1].1,
+                r.paper_pair[1].0,
+                if r.paper_pair[0].1 > r.paper_pair[1].1 {
+                    "the paper's order"
+                } else {
+                    "the opposite order"
+                }
+            )
+        } else {
+            "no value (pair not computed)".to_string()
+        }
+    );
+}

@@ -1,0 +1,114 @@
+//! The value a finished study is: the types that [`crate::study::batch`] (case files),
+//! [`crate::study::analysis`] (what a finished study concludes) and [`crate::study::report`]
+//! (its rendering) share. Plain serde data; `results.json` is [`StudyResults`] as written.
+
+use serde::{Deserialize, Serialize};
+
+use crate::design::decay::BandDecay;
+use crate::design::objective::DesignResult;
+use crate::design::search::{RefinedDesign, Sweep};
+use crate::study::spec::{ResolvedLineType, ResolvedStudy};
+
+/// One band of a count's EN 15461 decay spectrum (JSON-safe: no NaN).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DecayRow {
+    pub band_hz: f64,
+    pub decay_db_per_m: f64,
+    /// `None` where the limit curve sets no limit.
+    pub limit_db_per_m: Option<f64>,
+}
+
+impl From<&BandDecay> for DecayRow {
+    fn from(b: &BandDecay) -> Self {
+        Self {
+            band_hz: b.band_hz,
+            decay_db_per_m: b.decay_db_per_m,
+            limit_db_per_m: b.limit_db_per_m.is_finite().then_some(b.limit_db_per_m),
+        }
+    }
+}
+
+/// A finished case.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CaseResult {
+    /// [`crate::study::batch::case_fingerprint`] of the model and line type it was computed for.
+    pub fingerprint: String,
+    pub line_type: String,
+    pub sleepers: usize,
+    pub design: DesignResult,
+    pub decay: Vec<DecayRow>,
+}
+
+/// The decay-rate check of one count against its line type's requirement.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DecayStatus {
+    pub sleepers: usize,
+    /// Mean EN 15461 decay rate over the bands inside the objective band, dB/m.
+    pub mean_in_band_db_per_m: f64,
+    /// Lowest band rate inside the objective band, dB/m, and its band.
+    pub min_in_band_db_per_m: f64,
+    pub min_band_hz: f64,
+    /// `None` when the line type sets no requirement.
+    pub pass: Option<bool>,
+    pub note: String,
+}
+
+/// Decay-rate verification of the ranking: the best and the worst counts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Verification {
+    pub best: usize,
+    pub worst: usize,
+    pub best_en15461_mean_db_per_m: f64,
+    pub worst_en15461_mean_db_per_m: f64,
+    /// Paper eq. 9 per speed `(km/h, dB/m)`, 40–80 km/h (paper Fig. 7).
+    pub best_eq9: Vec<(f64, f64)>,
+    pub worst_eq9: Vec<(f64, f64)>,
+    pub best_eq9_rms_db_per_m: f64,
+    pub worst_eq9_rms_db_per_m: f64,
+    /// The best count decays faster than the worst (EN 15461 mean in band).
+    pub en15461_agrees: bool,
+    /// The best count decays faster than the worst (eq. 9 rms).
+    pub eq9_agrees: bool,
+}
+
+/// The recommended count for a line type, with its reason.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Recommendation {
+    pub sleepers: usize,
+    pub spacing_m: f64,
+    pub sleepers_per_km: f64,
+    pub reason: String,
+}
+
+/// One line type, finished.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LineResult {
+    pub line: ResolvedLineType,
+    pub sweep: Sweep,
+    pub decay: Vec<Vec<DecayRow>>,
+    pub decay_status: Vec<DecayStatus>,
+    pub refined: Vec<RefinedDesign>,
+    pub verification: Verification,
+    pub recommendation: Option<Recommendation>,
+}
+
+/// A finished study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudyResults {
+    pub study: ResolvedStudy,
+    pub lines: Vec<LineResult>,
+    /// PSD curves of the figure counts (paper Fig. 2): `(count, [(f, G_u)])`.
+    pub psd_curves: Vec<(usize, Vec<(f64, f64)>)>,
+    /// With the paper note: the paper's Fig. 7 pair, `(count, eq. 9 rms over 40–80 km/h dB/m)`
+    /// for 75 and 88 sleepers.
+    pub paper_pair: Vec<(usize, f64)>,
+}
+
+/// The names of the loads a line type evaluates (in evaluator order).
+pub fn line_loads(s: &ResolvedStudy, l: &ResolvedLineType) -> Vec<String> {
+    if l.envelope.loads.is_empty() {
+        s.model.loads.0.iter().map(|c| c.name.clone()).collect()
+    } else {
+        l.envelope.loads.clone()
+    }
+}
