@@ -722,6 +722,20 @@ pub fn progress_bar(len: usize, what: &str) -> indicatif::ProgressBar {
     pb
 }
 
+/// The objective's grid must resolve the track's sharpest in-band resonance at the swept
+/// counts ([`crate::design::objective::check_grid`]); the error names `--df` when the flag
+/// set it, else the study key.
+fn check_grid(
+    model: &Model,
+    env: &crate::design::objective::Envelope,
+    counts: &[usize],
+    df_flag: bool,
+) -> Result<(), CliError> {
+    let field = if df_flag { "--df" } else { "envelope.df_hz" };
+    crate::design::objective::check_grid(model, env, counts, field)?;
+    Ok(())
+}
+
 /// Counts from `--sleepers` or the study's `[search] sleepers`, each checked.
 fn counts_from(
     flag: Option<&String>,
@@ -742,6 +756,7 @@ fn sweep_cmd(a: &SweepArgs) -> Result<Vec<u8>, CliError> {
     let spec = load_study(a.envelope.study.as_deref())?;
     let counts = counts_from(a.sleepers.as_ref(), &spec)?;
     let env = envelope_from_args(&a.envelope, &spec.envelope, &spec.model)?;
+    check_grid(&spec.model, &env, &counts, a.envelope.df.is_some())?;
     let ev = crate::design::objective::Evaluator::new(&spec.model, &env)?;
     let pb = progress_bar(counts.len(), "sweep");
     let sweep = with_threads(a.envelope.threads, || {
@@ -767,6 +782,15 @@ fn decay_cmd(a: &DecayArgs) -> Result<Vec<u8>, CliError> {
         };
         CliError::input(format!("{flag}: {}, got {}", e.rule, e.given))
     })?;
+    if let (Some(l), Some(xs)) = (a.rail_length, &model.layout.positions_m) {
+        return Err(CliError::input(format!(
+            "--rail-length: cannot be combined with layout.positions_m ({} explicit sleepers on \
+             the {} m rail): a rebuilt rail would drop them; give the positions over the length \
+             wanted instead, got {l}",
+            xs.len(),
+            model.layout.length_m
+        )));
+    }
     let bands = crate::design::decay::en15461(&model, &opts)?;
     Ok(crate::design::decay::decay_csv(&bands).into_bytes())
 }
@@ -833,6 +857,7 @@ fn optimise_cmd(a: &OptimiseArgs) -> Result<Vec<u8>, CliError> {
     let spec = load_study(a.envelope.study.as_deref())?;
     let counts = counts_from(a.sleepers.as_ref(), &spec)?;
     let env = envelope_from_args(&a.envelope, &spec.envelope, &spec.model)?;
+    check_grid(&spec.model, &env, &counts, a.envelope.df.is_some())?;
     let top = a.top.unwrap_or(spec.search.top);
     if top == 0 {
         return Err(CliError::input("--top: must be at least 1, got 0"));

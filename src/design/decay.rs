@@ -451,6 +451,21 @@ pub fn en15461(model: &Model, opts: &En15461Options) -> Result<Vec<BandDecay>> {
     let a = model.layout.spacing();
     let mut m = model.clone();
     if let Some(l) = opts.rail_length_m {
+        if let Some(xs) = &model.layout.positions_m {
+            // a longer rail is a new regular layout: the explicit positions would be lost
+            return Err(InvalidInput::new(
+                "rail_length_m",
+                format!(
+                    "cannot be combined with layout.positions_m ({} explicit sleepers on the \
+                     {} m rail): a rebuilt rail would drop them; give the positions over the \
+                     length wanted instead",
+                    xs.len(),
+                    model.layout.length_m
+                ),
+                l,
+            )
+            .into());
+        }
         let n = (l / a).round();
         if !(2.0..=100_000.0).contains(&n) {
             return Err(InvalidInput::new(
@@ -703,15 +718,13 @@ pub struct CoupledDecay {
     pub dx_m: f64,
 }
 
-/// The coupled system observing at `X1` (under the leading wheel) and `X2 = X1 + ΔX`.
-fn coupled_setup(model: &Model, opts: &CoupledDecayOptions) -> Result<(Coupled, f64)> {
-    model.validate()?;
-    opts.validate()?;
-    let load = model.load(&opts.load)?.clone();
+/// The paper's eq. 9 points: `(x_v, X1, X2, ΔX)` with `X1` under the leading wheel and
+/// `X2 = X1 + ΔX` ahead of the car (`ΔX` default 10 bays); `X2` must lie on the rail.
+pub fn eq9_points(model: &Model, dx_m: Option<f64>) -> Result<(f64, f64, f64, f64)> {
     let l = model.layout.length_m;
     let x_v = model.vehicle_x();
     let x1 = x_v + model.vehicle.wheelset_offsets()[0];
-    let dx = opts.dx_m.unwrap_or(10.0 * model.layout.spacing());
+    let dx = dx_m.unwrap_or(10.0 * model.layout.spacing());
     let x2 = x1 + dx;
     if !(x2 < l) {
         return Err(InvalidInput::new(
@@ -724,6 +737,62 @@ fn coupled_setup(model: &Model, opts: &CoupledDecayOptions) -> Result<(Coupled, 
         )
         .into());
     }
+    Ok((x_v, x1, x2, dx))
+}
+
+/// The geometry every decay check of a study needs at `n` sleepers, checked before any case
+/// runs, with the error naming the study key that sets it: the eq. 9 points (`X2`, ten bays
+/// ahead of the leading wheel, on the rail: `setup.vehicle_x_m` or `layout.length_m`) and
+/// the EN 15461 positions (29 positions from mid-span).
+pub fn check_study_geometry(
+    model: &Model,
+    n: usize,
+    what: &str,
+) -> std::result::Result<(), InvalidInput> {
+    let mut m = model.clone();
+    m.layout.sleepers = n;
+    if m.layout.positions_m.as_ref().is_some_and(|p| p.len() != n) {
+        return Ok(()); // refused elsewhere, with its own message
+    }
+    if let Err(Error::Invalid(e)) = eq9_points(&m, None) {
+        let key = if m.setup.vehicle_x_m.is_some() {
+            "setup.vehicle_x_m"
+        } else {
+            "layout.length_m"
+        };
+        return Err(InvalidInput::new(
+            key,
+            format!(
+                "the paper's eq. 9 decay check ({what}, N = {n}) needs {}",
+                e.rule
+            ),
+            if key == "layout.length_m" {
+                m.layout.length_m
+            } else {
+                m.vehicle_x()
+            },
+        ));
+    }
+    if let Err(Error::Invalid(e)) = en15461_x0(&m.layout, En15461Options::default().positions) {
+        return Err(InvalidInput::new(
+            "layout.length_m",
+            format!(
+                "the EN 15461 decay check ({what}, N = {n}) needs {}",
+                e.rule
+            ),
+            m.layout.length_m,
+        ));
+    }
+    Ok(())
+}
+
+/// The coupled system observing at `X1` (under the leading wheel) and `X2 = X1 + ΔX`.
+fn coupled_setup(model: &Model, opts: &CoupledDecayOptions) -> Result<(Coupled, f64)> {
+    model.validate()?;
+    opts.validate()?;
+    let load = model.load(&opts.load)?.clone();
+    let (x_v, x1, x2, dx) = eq9_points(model, opts.dx_m)?;
+    let _ = x2;
     let coupled = Coupled::new(model, x_v, &[x1, x2], std::slice::from_ref(&load))?;
     Ok((coupled, dx))
 }

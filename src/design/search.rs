@@ -151,7 +151,8 @@ pub enum DesignVariable {
     /// Pad damping `C_p`, N·s/m, in `[min, max]`.
     PadDamping { min: f64, max: f64 },
     /// Sleeper spacing `a`, m, in `[min, max]`, for an open line whose modelled length
-    /// follows `N·a` (vehicle and observation point stay at the middle).
+    /// follows `N·a`; the vehicle and observation positions scale with the length, so each
+    /// keeps its place in its bay (the defaults, `L/2`, stay at the middle).
     Spacing { min: f64, max: f64 },
 }
 
@@ -189,9 +190,18 @@ impl DesignVariable {
             DesignVariable::PadStiffness { .. } => m.support.pad_stiffness_n_per_m = x,
             DesignVariable::PadDamping { .. } => m.support.pad_damping_n_s_per_m = x,
             DesignVariable::Spacing { .. } => {
-                m.layout.length_m = x * m.layout.sleepers as f64;
-                m.setup.observation_x_m = None;
-                m.setup.vehicle_x_m = None;
+                // The rail is N·a long: every position the user gave scales with L, so it
+                // keeps its place in its bay (sleepers sit at (i − ½)L/N) and the setup is
+                // the one the user gave. Defaults (None, L/2) scale by themselves.
+                let length = x * m.layout.sleepers as f64;
+                let scale = length / m.layout.length_m;
+                m.layout.length_m = length;
+                if let Some(xo) = &mut m.setup.observation_x_m {
+                    *xo *= scale;
+                }
+                if let Some(xv) = &mut m.setup.vehicle_x_m {
+                    *xv *= scale;
+                }
             }
         }
     }

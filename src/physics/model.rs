@@ -368,7 +368,9 @@ pub struct SupportLayer {
     pub sleeper_mass_kg: f64,
     /// Layer stiffness `K_b` under this rail's share, N/m, > 0.
     pub stiffness_n_per_m: f64,
-    /// Layer damping `C_b`, N·s/m, ≥ 0. Not used when `loss_factor` is given.
+    /// Layer damping `C_b`, N·s/m, ≥ 0. Not used when `loss_factor` is given; a study gives
+    /// exactly one of the two (`study::spec` refuses both, and neither).
+    #[serde(default)]
     pub damping_n_s_per_m: f64,
     /// Pad loss factor `η_p`, [0, 4]: `k_p = K_p(1 + iη_p)` instead of `K_p + iωC_p`.
     /// Default none (the dashpot `support.pad_damping_n_s_per_m`).
@@ -841,6 +843,32 @@ impl Model {
         self.setup
             .observation_x_m
             .unwrap_or(self.layout.length_m / 2.0)
+    }
+
+    /// The track must dissipate: with every damping zero (pad dashpot or loss factor, layer
+    /// dashpot or loss factor, rail loss factor) its resonances are undamped, a PSD peak is
+    /// as large as the grid happens to come near it (1.6e-9 to 2e4 m²/Hz were seen) and a
+    /// ranking changes with the grid. The frequency-domain objective refuses such a model.
+    pub fn require_damping(&self) -> Result<(), InvalidInput> {
+        let s = &self.support;
+        let pad = match s.layer.as_ref().and_then(|l| l.pad_loss_factor) {
+            Some(eta) => eta > 0.0,
+            None => s.pad_damping_n_s_per_m > 0.0,
+        };
+        let layer = s.layer.as_ref().is_some_and(|l| match l.loss_factor {
+            Some(eta) => eta > 0.0,
+            None => l.damping_n_s_per_m > 0.0,
+        });
+        if pad || layer || self.rail.loss_factor > 0.0 {
+            return Ok(());
+        }
+        Err(InvalidInput::new(
+            "support.pad_damping_n_s_per_m",
+            "the track has no damping at all (pad and layer dashpots and loss factors, \
+             rail.loss_factor: all zero), so its resonance peaks are unbounded and depend on \
+             the frequency grid; give a pad dashpot, a loss factor or a rail loss factor",
+            s.pad_damping_n_s_per_m,
+        ))
     }
 
     /// Carbody centre, m (default `L/2`).

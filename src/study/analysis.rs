@@ -35,6 +35,16 @@ fn decay_status(line: &ResolvedLineType, n: usize, rows: &[DecayRow]) -> DecaySt
         .fold((f64::INFINITY, 0.0), |a, b| if b.0 < a.0 { b } else { a });
     let (pass, note) = match &line.decay {
         None => (None, String::new()),
+        // no band to check is not a pass (resolve refuses such a line type; a case file
+        // from elsewhere could still hold no band)
+        Some(_) if inside.is_empty() => (
+            Some(false),
+            format!("no one-third-octave band centre in {lo}–{hi} Hz: nothing to check"),
+        ),
+        Some(DecayRequirement::Tsi {}) if inside.iter().all(|r| r.limit_db_per_m.is_none()) => (
+            Some(false),
+            format!("the TSI curve sets no limit in {lo}–{hi} Hz: nothing to check"),
+        ),
         Some(DecayRequirement::MinMean { min_db_per_m }) => (
             Some(mean >= *min_db_per_m),
             format!("mean {mean:.2} dB/m vs ≥ {min_db_per_m} dB/m"),

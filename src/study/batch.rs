@@ -204,6 +204,23 @@ impl Progress for Quiet {
     fn case_done(&self, _study: usize) {}
 }
 
+/// Every line type's grid must resolve its track's sharpest in-band resonance
+/// ([`crate::design::objective::check_grid`]), checked before anything is written.
+fn check_grids(studies: &[ResolvedStudy]) -> Result<()> {
+    let checks: Vec<(&ResolvedStudy, usize)> = studies
+        .iter()
+        .flat_map(|s| (0..s.line_types.len()).map(move |i| (s, i)))
+        .collect();
+    checks.par_iter().try_for_each(|&(s, i)| {
+        let l = &s.line_types[i];
+        let field = format!(
+            "envelope.df_hz (line type '{}' of study '{}')",
+            l.name, s.name
+        );
+        crate::design::objective::check_grid(&s.model, &l.envelope, &l.counts, &field)
+    })
+}
+
 /// Build the evaluator of every line type that has work (`needed`), in parallel.
 fn evaluators(
     studies: &[ResolvedStudy],
@@ -240,6 +257,7 @@ pub fn run(
     progress: &dyn Progress,
     render: &Renderer,
 ) -> Result<RunSummary> {
+    check_grids(studies)?;
     let all = enumerate_cases(studies);
     let mut summary = RunSummary {
         cases_total: all.len(),

@@ -212,6 +212,10 @@ impl StudySpec {
             let envelope = self.line_envelope(&p, lt)?;
             let counts = self.line_counts(&p, lt)?;
             self.check_counts(&p, &counts)?;
+            self.check_response(&p, lt, &envelope, &counts)?;
+            if lt.decay.is_some() {
+                check_decay_band(&p, &lt.decay, envelope.band_hz)?;
+            }
             if let Some(DecayRequirement::MinMean { min_db_per_m }) = &lt.decay {
                 crate::error::positive(&format!("{p}.decay.min_db_per_m"), *min_db_per_m)
                     .map_err(inv)?;
@@ -390,7 +394,23 @@ impl StudySpec {
                 })?;
             }
         }
+        let pad_loss = self
+            .model
+            .support
+            .layer
+            .as_ref()
+            .and_then(|l| l.pad_loss_factor);
         for (k, var) in self.search.refine.iter().enumerate() {
+            if let (DesignVariable::PadDamping { .. }, Some(eta)) = (var, pad_loss) {
+                return Err(inv(InvalidInput::new(
+                    format!("search.refine[{k}].variable"),
+                    format!(
+                        "pad_damping does nothing when support.layer.pad_loss_factor is \
+                         given ({eta}): the loss factor replaces the dashpot"
+                    ),
+                    "pad_damping",
+                )));
+            }
             if let DesignVariable::Spacing { min, .. } = var {
                 let n0 = counts.first().copied().unwrap_or(2) as f64;
                 let span = 2.0
@@ -417,8 +437,38 @@ impl StudySpec {
         Ok(())
     }
 
+    /// The line type's objective can be computed and means something: the track is damped,
+    /// the irregularity excites the band at every speed, and the decay checks' geometry fits
+    /// on the rail. Checked here, before any case runs. (The grid rule,
+    /// [`crate::design::objective::check_grid`], needs track solves: `sleeper run`, `sweep`
+    /// and `optimise` check it before their first case; commands that compute no objective
+    /// do not need it.)
+    fn check_response(
+        &self,
+        p: &str,
+        lt: &LineType,
+        envelope: &Envelope,
+        counts: &[usize],
+    ) -> Result<(), StudyError> {
+        self.model.require_damping().map_err(inv)?;
+        if let Some(&n) = counts.first() {
+            let what = format!("verification of {p}");
+            crate::design::decay::check_study_geometry(&self.model, n, &what).map_err(inv)?;
+        }
+        crate::design::objective::check_input_in_band(&self.model, envelope).map_err(inv)?;
+        let _ = lt;
+        Ok(())
+    }
+
     /// The figure settings, checked, with the figure load filled in.
     fn resolve_figures(&self) -> Result<FigureSpec, StudyError> {
+        if self.figures.paper_note && self.model.layout.positions_m.is_none() {
+            // the paper note computes eq. 9 for the paper's Fig. 7 pair
+            for n in [75, 88] {
+                crate::design::decay::check_study_geometry(&self.model, n, "paper note")
+                    .map_err(inv)?;
+            }
+        }
         let f = &self.figures;
         for (i, &n) in f.sleepers.iter().enumerate() {
             if n < 2 {
@@ -466,6 +516,43 @@ impl StudySpec {
         figures.load = Some(load);
         Ok(figures)
     }
+}
+
+/// A decay requirement needs a one-third-octave band to check inside the objective band
+/// (EN 15461 bands, [`crate::design::decay::NOMINAL_THIRD_OCTAVE_HZ`]); for the TSI curve, a
+/// band where the curve sets a limit. No band to check is refused, never a pass.
+fn check_decay_band(
+    p: &str,
+    decay: &Option<DecayRequirement>,
+    [lo, hi]: [f64; 2],
+) -> Result<(), StudyError> {
+    use crate::design::decay::{NOMINAL_THIRD_OCTAVE_HZ, TSI_VERTICAL_LIMIT_DB_PER_M};
+    let inside = |c: f64| c >= lo * 0.999 && c <= hi * 1.001;
+    let ok = match decay {
+        None => true,
+        Some(DecayRequirement::MinMean { .. }) => {
+            NOMINAL_THIRD_OCTAVE_HZ.iter().any(|&c| inside(c))
+        }
+        Some(DecayRequirement::Tsi {}) => {
+            TSI_VERTICAL_LIMIT_DB_PER_M.iter().any(|&(c, _)| inside(c))
+        }
+    };
+    if ok {
+        return Ok(());
+    }
+    Err(inv(InvalidInput::new(
+        format!("{p}.decay"),
+        format!(
+            "needs a one-third-octave band centre{} inside the objective band {lo}–{hi} Hz \
+             (no band to check is not a pass): widen the band or drop the requirement",
+            if matches!(decay, Some(DecayRequirement::Tsi {})) {
+                " where the TSI curve sets a limit (250 Hz – 5 kHz)"
+            } else {
+                " (100 Hz – 5 kHz)"
+            }
+        ),
+        format!("band {lo}–{hi} Hz"),
+    )))
 }
 
 fn inv(e: InvalidInput) -> StudyError {
@@ -569,6 +656,7 @@ pub fn parse_study(text: &str) -> Result<StudySpec, StudyError> {
         toml::from_str(text).map_err(|e| StudyError::Parse(one_line(&e, text)))?;
     layout_fixes_count(&mut spec, text);
     spec.model.validate()?;
+    one_damping_per_element(text)?;
     spec.envelope
         .validate(&spec.model, "envelope.")
         .map_err(crate::error::Error::from)?;
@@ -613,6 +701,62 @@ fn layout_fixes_count(spec: &mut StudySpec, text: &str) {
     if !given(&["figures", "sleepers"]) {
         spec.figures.sleepers = vec![n];
     }
+}
+
+/// A spring's damping is a dashpot or a loss factor, never both: a loss factor replaces the
+/// dashpot ([`crate::physics::model::SupportLayer`]), so a file that sets both for one
+/// element with a non-zero dashpot sets a value that does nothing. Refused, naming the inert
+/// key; a layer needs one of the two.
+fn one_damping_per_element(text: &str) -> Result<(), StudyError> {
+    let Ok(raw) = toml::from_str::<toml::Table>(text) else {
+        return Ok(());
+    };
+    let table = |t: &toml::Table, k: &str| -> Option<toml::Table> {
+        t.get(k).and_then(|v| v.as_table()).cloned()
+    };
+    let Some(support) = table(&raw, "model").and_then(|m| table(&m, "support")) else {
+        return Ok(());
+    };
+    let Some(layer) = table(&support, "layer") else {
+        // no second layer: the pad's dashpot is the only damping key
+        return Ok(());
+    };
+    if !layer.contains_key("damping_n_s_per_m") && !layer.contains_key("loss_factor") {
+        return Err(StudyError::Invalid(
+            InvalidInput::new(
+                "support.layer.damping_n_s_per_m",
+                "is required unless support.layer.loss_factor is given (the layer's damping: \
+                 a dashpot or a loss factor)",
+                "neither",
+            )
+            .into(),
+        ));
+    }
+    for (dashpot_in, dashpot, loss) in [
+        (&support, "support.pad_damping_n_s_per_m", "pad_loss_factor"),
+        (&layer, "support.layer.damping_n_s_per_m", "loss_factor"),
+    ] {
+        let key = dashpot.rsplit('.').next().unwrap_or(dashpot);
+        // a zero dashpot beside the loss factor says the same thing twice; a non-zero one
+        // is a value that does nothing
+        let nonzero =
+            |v: &toml::Value| v.as_float().or(v.as_integer().map(|i| i as f64)) != Some(0.0);
+        if let (Some(c), Some(eta)) = (dashpot_in.get(key).filter(|v| nonzero(v)), layer.get(loss))
+        {
+            return Err(StudyError::Invalid(
+                InvalidInput::new(
+                    dashpot,
+                    format!(
+                        "is not used when support.layer.{loss} is given (a loss factor replaces \
+                         the dashpot; {loss} = {eta}): give one of them"
+                    ),
+                    c,
+                )
+                .into(),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The toml crate's error as one line: where (line, column, and the offending line of the
