@@ -25,6 +25,7 @@
 pub mod batch;
 pub mod beam;
 pub mod cli;
+pub mod condense;
 pub mod contact;
 pub mod coupled;
 pub mod decay;

@@ -28,12 +28,14 @@
 //! and where each requested point sits. [`TrackPlan::factor`] then costs one segment stiffness
 //! per unique length plus one O(nodes) block elimination.
 
+use crate::condense::{Skeleton, Solver};
 use crate::error::{Error, InvalidInput, Result};
 use crate::model::{Ends, Model, Rail, Support};
 use crate::periodic::{mirror, semi_infinite_stiffness};
 use crate::C64;
 
-/// Tolerance below which two node positions are merged, m.
+/// Tolerance below which two node positions are merged, m. Points are not merged into nodes
+/// by it: the solver keeps every point at its exact position ([`crate::condense`]).
 pub const NODE_MERGE_TOL_M: f64 = 1e-9;
 
 /// A finite rail on discrete supports: what [`TrackPlan`] is built from.
@@ -77,61 +79,6 @@ const Z: C64 = C64 { re: 0.0, im: 0.0 };
 const ONE: C64 = C64 { re: 1.0, im: 0.0 };
 const B2_ZERO: B2 = [[Z, Z], [Z, Z]];
 
-#[inline]
-fn mul(a: &B2, b: &B2) -> B2 {
-    [
-        [
-            a[0][0] * b[0][0] + a[0][1] * b[1][0],
-            a[0][0] * b[0][1] + a[0][1] * b[1][1],
-        ],
-        [
-            a[1][0] * b[0][0] + a[1][1] * b[1][0],
-            a[1][0] * b[0][1] + a[1][1] * b[1][1],
-        ],
-    ]
-}
-
-#[inline]
-fn mul_t(a: &B2, b: &B2) -> B2 {
-    // aᵀ·b
-    [
-        [
-            a[0][0] * b[0][0] + a[1][0] * b[1][0],
-            a[0][0] * b[0][1] + a[1][0] * b[1][1],
-        ],
-        [
-            a[0][1] * b[0][0] + a[1][1] * b[1][0],
-            a[0][1] * b[0][1] + a[1][1] * b[1][1],
-        ],
-    ]
-}
-
-#[inline]
-fn mv(a: &B2, x: &[C64; 2]) -> [C64; 2] {
-    [
-        a[0][0] * x[0] + a[0][1] * x[1],
-        a[1][0] * x[0] + a[1][1] * x[1],
-    ]
-}
-
-/// `|re| + |im|`: a cheap magnitude for pivot tests (no square root).
-#[inline]
-fn l1(z: C64) -> f64 {
-    z.re.abs() + z.im.abs()
-}
-
-/// Inverse of a 2×2 block, or `None` when its determinant is negligible against its entries.
-#[inline]
-fn inv(a: &B2) -> Option<B2> {
-    let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
-    let scale = (l1(a[0][0]) * l1(a[1][1])).max(l1(a[0][1]) * l1(a[1][0]));
-    if !(l1(det) > 1e-13 * scale) || !det.is_finite() {
-        return None;
-    }
-    let r = ONE / det;
-    Some([[a[1][1] * r, -a[0][1] * r], [-a[1][0] * r, a[0][0] * r]])
-}
-
 /// Every point (force or response position) must lie on the rail `[0, L]`; the error names
 /// the point's index and its value.
 pub fn check_points(points: &[f64], length_m: f64) -> Result<()> {
@@ -166,6 +113,10 @@ pub struct TrackPlan {
     /// Periodic ends: `(a, d_left, d_right)`, the lattice spacing and the distance from each
     /// end to the first sleeper beyond it. `None` for simply supported ends.
     periodic: Option<(f64, f64, f64)>,
+    /// What [`Factored`] solves: nodes at the ends and sleepers only, the points inside their
+    /// spans, runs of identical bays condensed ([`crate::condense`]). The fields above are the
+    /// node-at-every-point layout of the dense reference ([`TrackPlan::dense_matrix`]).
+    skel: Skeleton,
 }
 
 impl TrackPlan {
@@ -210,32 +161,23 @@ impl TrackPlan {
             let s = track.support_scale.as_ref().map_or(1.0, |v| v[i]);
             raw.push((x, s));
         }
+        let mut sk_raw = raw.clone();
+        sk_raw.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (sk_nodes, sk_support) = merge_nodes(sk_raw, l);
+        let skel = Skeleton::new(
+            &track.rail,
+            &track.support,
+            periodic,
+            sk_nodes,
+            sk_support,
+            points,
+            true,
+        );
         for &x in points {
             raw.push((x, 0.0));
         }
         raw.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let mut nodes: Vec<f64> = Vec::with_capacity(raw.len());
-        let mut support_at: Vec<f64> = Vec::with_capacity(raw.len());
-        for (x, s) in raw {
-            match nodes.last() {
-                Some(&last) if (x - last).abs() <= NODE_MERGE_TOL_M => {
-                    if let Some(v) = support_at.last_mut() {
-                        *v += s;
-                    }
-                }
-                _ => {
-                    nodes.push(x);
-                    support_at.push(s);
-                }
-            }
-        }
-        // Ends are exactly 0 and L even if a point merged into them.
-        if let Some(f) = nodes.first_mut() {
-            *f = 0.0;
-        }
-        if let Some(f) = nodes.last_mut() {
-            *f = l;
-        }
+        let (nodes, support_at) = merge_nodes(raw, l);
         let point_node = points
             .iter()
             .map(|&x| {
@@ -267,7 +209,22 @@ impl TrackPlan {
             support_at,
             point_node,
             periodic,
+            skel,
         })
+    }
+
+    /// The same plan without condensed runs of bays: every sleeper a node of the solved
+    /// chain (the plain block elimination; the reference of the condensation tests).
+    pub fn uncondensed(&self) -> Self {
+        Self {
+            skel: self.skel.rebuilt(false),
+            ..self.clone()
+        }
+    }
+
+    /// The solver's plan: sleeper nodes, in-span points, condensed runs.
+    pub fn skeleton(&self) -> &Skeleton {
+        &self.skel
     }
 
     /// Number of nodes.
@@ -424,35 +381,28 @@ impl TrackPlan {
 
 /// A factorised track dynamic stiffness at one frequency. Reusable: [`Factored::refactor`]
 /// overwrites it for another frequency without allocating.
+///
+/// It solves the sleeper-node system of [`crate::condense`]: every planned point keeps its
+/// exact position (inside its span, at any distance from a sleeper), runs of identical bays
+/// are condensed, and one factorisation serves every source and target point.
 pub struct Factored<'p> {
     plan: &'p TrackPlan,
     omega: f64,
-    diag: Vec<B2>,
-    sup: Vec<B2>,
-    /// `U_i⁻¹` of the block LU.
-    uinv: Vec<B2>,
-    /// `L_i = B_{i−1}ᵀ U_{i−1}⁻¹` (index 0 unused).
-    lower: Vec<B2>,
-    /// Block LU broke down (negligible pivot): answers come from the dense pivoting solver.
-    dense_fallback: bool,
-    y: Vec<[C64; 2]>,
-    x: Vec<[C64; 2]>,
+    solver: Solver<'p>,
+    /// The last assembly failed (at `failed_omega`): solves report it.
+    failed: bool,
+    failed_omega: f64,
 }
 
 impl<'p> Factored<'p> {
     /// Workspace for a plan, not yet factorised.
     pub fn empty(plan: &'p TrackPlan) -> Self {
-        let n = plan.nodes.len();
         Self {
             plan,
             omega: f64::NAN,
-            diag: Vec::with_capacity(n),
-            sup: Vec::with_capacity(n),
-            uinv: vec![B2_ZERO; n],
-            lower: vec![B2_ZERO; n],
-            dense_fallback: false,
-            y: vec![[Z, Z]; n],
-            x: vec![[Z, Z]; n],
+            solver: Solver::empty(&plan.skel),
+            failed: false,
+            failed_omega: f64::NAN,
         }
     }
 
@@ -467,77 +417,29 @@ impl<'p> Factored<'p> {
             return Err(InvalidInput::new("frequency", "must be finite and >= 0", omega).into());
         }
         self.omega = omega;
-        if let Err(e) = self.plan.assemble(omega, &mut self.diag, &mut self.sup) {
-            // Leave no stale factorisation behind: later solves go to the dense path, which
-            // fails the same way and reports it.
+        self.failed = false;
+        if let Err(e) = self.solver.refactor(omega) {
+            // Leave no stale factorisation behind: later solves fail the same way.
             self.omega = f64::NAN;
-            self.dense_fallback = true;
+            self.failed = true;
+            self.failed_omega = omega;
             return Err(e);
-        }
-        let n = self.diag.len();
-        self.dense_fallback = false;
-        let mut u = self.diag[0];
-        for i in 0..n {
-            if i > 0 {
-                let l = mul_t(&self.sup[i - 1], &self.uinv[i - 1]);
-                let lb = mul(&l, &self.sup[i - 1]);
-                u = self.diag[i];
-                for a in 0..2 {
-                    for b in 0..2 {
-                        u[a][b] -= lb[a][b];
-                    }
-                }
-                self.lower[i] = l;
-            }
-            match inv(&u) {
-                Some(ui) => self.uinv[i] = ui,
-                None => {
-                    self.dense_fallback = true;
-                    return Ok(());
-                }
-            }
         }
         Ok(())
     }
 
-    /// Whether the block LU broke down and the dense pivoting solver answers instead.
+    /// Whether the block elimination broke down and the dense pivoting solver answers instead.
     pub fn used_dense_fallback(&self) -> bool {
-        self.dense_fallback
+        self.failed || self.solver.used_dense_fallback()
     }
 
-    /// Deflection at every node for a unit upward force at point `from` (m/N), as
-    /// `(w, θ)` pairs; `out[k]` is node `k`. The `from` index refers to the planned points.
-    fn solve_unit(&mut self, from: usize) -> Result<()> {
-        self.solve_unit_down_to(from, 0)
-    }
-
-    /// As [`Factored::solve_unit`], but the back substitution stops at node `lowest`: only
-    /// nodes `lowest..` hold the solution afterwards (the others are stale).
-    fn solve_unit_down_to(&mut self, from: usize, lowest: usize) -> Result<()> {
-        let s = self.plan.point_node[from];
-        if self.dense_fallback {
-            let col = self.plan.dense_solve(self.omega, &[from])?;
-            for (k, x) in self.x.iter_mut().enumerate() {
-                *x = [col[0][2 * k], col[0][2 * k + 1]];
-            }
-            return Ok(());
-        }
-        let n = self.diag.len();
-        // Forward: y_i = b_i − L_i y_{i−1}; b = e_w at node s (zero before it).
-        for yi in self.y[..s].iter_mut() {
-            *yi = [Z, Z];
-        }
-        self.y[s] = [ONE, Z];
-        for i in s + 1..n {
-            let t = mv(&self.lower[i], &self.y[i - 1]);
-            self.y[i] = [-t[0], -t[1]];
-        }
-        // Backward: x_n = U_n⁻¹ y_n; x_i = U_i⁻¹ (y_i − B_i x_{i+1}).
-        self.x[n - 1] = mv(&self.uinv[n - 1], &self.y[n - 1]);
-        for i in (lowest.min(n - 1)..n - 1).rev() {
-            let t = mv(&self.sup[i], &self.x[i + 1]);
-            let r = [self.y[i][0] - t[0], self.y[i][1] - t[1]];
-            self.x[i] = mv(&self.uinv[i], &r);
+    fn check(&self) -> Result<()> {
+        if self.failed || !self.omega.is_finite() {
+            return Err(Error::Numerical {
+                what: "track solve",
+                frequency_hz: self.failed_omega / (2.0 * std::f64::consts::PI),
+                detail: "no valid factorisation (assembly failed or refactor not called)".into(),
+            });
         }
         Ok(())
     }
@@ -545,43 +447,70 @@ impl<'p> Factored<'p> {
     /// Receptance `α(x_at, x_from)`, m/N: deflection at point `at` per unit upward force at
     /// point `from` (indices into the planned points).
     pub fn receptance(&mut self, at: usize, from: usize) -> Result<C64> {
-        self.solve_unit_down_to(from, self.plan.point_node[at])?;
-        Ok(self.x[self.plan.point_node[at]][0])
+        self.check()?;
+        self.solver.receptance(at, from)
     }
 
     /// Receptances from each source to each target: `out[s][t] = α(x_targets[t], x_sources[s])`.
-    /// One forward/back substitution per source serves all targets.
+    /// One solve per source serves all targets; it costs only the nodes between the source
+    /// and its farthest target.
     pub fn receptances(
         &mut self,
         sources: &[usize],
         targets: &[usize],
         out: &mut [Vec<C64>],
     ) -> Result<()> {
-        let lowest = targets
-            .iter()
-            .map(|&t| self.plan.point_node[t])
-            .min()
-            .unwrap_or(0);
-        for (si, &s) in sources.iter().enumerate() {
-            self.solve_unit_down_to(s, lowest)?;
-            for (ti, &t) in targets.iter().enumerate() {
-                out[si][ti] = self.x[self.plan.point_node[t]][0];
-            }
-        }
-        Ok(())
+        self.check()?;
+        self.solver.receptances(sources, targets, out)
     }
 
-    /// Deflection and slope at every node for a unit force at point `from`, with node positions.
+    /// Deflection at every node (ends, sleepers and planned points, ascending) for a unit
+    /// force at point `from`, with node positions, m and m/N.
     pub fn response_along(&mut self, from: usize) -> Result<Vec<(f64, C64)>> {
-        self.solve_unit(from)?;
-        Ok(self
-            .plan
-            .nodes
-            .iter()
-            .zip(&self.x)
-            .map(|(&x, v)| (x, v[0]))
-            .collect())
+        self.check()?;
+        let plain = self.plan.skel.rebuilt(false);
+        let mut full = Solver::empty(&plain);
+        full.refactor(self.omega)?;
+        let mut out = full.kept_response(from)?;
+        let targets: Vec<usize> = (0..self.plan.skel.point_count()).collect();
+        let mut row = vec![vec![Z; targets.len()]];
+        full.receptances(&[from], &targets, &mut row)?;
+        for (&t, v) in targets.iter().zip(&row[0]) {
+            let x = self.plan.nodes[self.plan.point_node[t]];
+            out.push((x, *v));
+        }
+        out.sort_by(|a, b| a.0.total_cmp(&b.0));
+        out.dedup_by(|a, b| (a.0 - b.0).abs() <= NODE_MERGE_TOL_M);
+        Ok(out)
     }
+}
+
+/// Sort-merged `(position, support scale)` pairs → node positions and support scales; nodes
+/// closer than [`NODE_MERGE_TOL_M`] merge (their scales add); the ends are exactly 0 and `l`.
+fn merge_nodes(raw: Vec<(f64, f64)>, l: f64) -> (Vec<f64>, Vec<f64>) {
+    let mut nodes: Vec<f64> = Vec::with_capacity(raw.len());
+    let mut support_at: Vec<f64> = Vec::with_capacity(raw.len());
+    for (x, s) in raw {
+        match nodes.last() {
+            Some(&last) if (x - last).abs() <= NODE_MERGE_TOL_M => {
+                if let Some(v) = support_at.last_mut() {
+                    *v += s;
+                }
+            }
+            _ => {
+                nodes.push(x);
+                support_at.push(s);
+            }
+        }
+    }
+    // Ends are exactly 0 and L even if a point merged into them.
+    if let Some(f) = nodes.first_mut() {
+        *f = 0.0;
+    }
+    if let Some(f) = nodes.last_mut() {
+        *f = l;
+    }
+    (nodes, support_at)
 }
 
 /// Geometry of the periodic ends of a track: `(a, d_left, d_right)` with `a = L/N` and

@@ -1,0 +1,763 @@
+//! The track solver behind [`crate::track::Factored`]: nodes only at the sleepers and the ends,
+//! requested points inside spans handled exactly from each span's own dynamic stiffness, runs
+//! of identical bays condensed by doubling, and a two-sided block elimination (recursive
+//! Green's function) so that one factorisation per frequency serves every point on the rail.
+//!
+//! ## Points inside a span (issue 12 item 1)
+//!
+//! A point `P` at distance `d` from node `i` of a span `(i, i + 1)` of length `l` is never a
+//! node. Cut the span at `P` into `A` (length `d`) and `B` (length `l − d`), both exact
+//! segments ([`crate::model::Rail::segment`], Euler or Timoshenko). With `S = A₂₂ + B₁₁` the
+//! 2×2 stiffness of `P` with both span ends clamped:
+//!
+//! - **equivalent nodal loads** of a unit upward force at `P` (the span's clamped–clamped
+//!   dynamic reactions, with the sign of loads on the nodes): `r_i = −A₁₂ S⁻¹ e_w`,
+//!   `r_{i+1} = −B₂₁ S⁻¹ e_w`;
+//! - **shape functions**: by reciprocity the deflection at `P` for nodal displacements
+//!   `(u_i, u_{i+1})` is `w_P = r_iᵀ u_i + r_{i+1}ᵀ u_{i+1}` (the exact dynamic shape functions);
+//! - **clamped–clamped Green's function** (source and receiver in the same span):
+//!   `G(P, P) = (S⁻¹)_ww`; for `Q` at `d_Q > d_P` it is `(S_P⁻¹ ρ)_w` with `ρ = −M₁₂(M₂₂ +
+//!   B_Q,₁₁)⁻¹ e_w` the clamped reaction at `P` of the sub-span `(P, i + 1)` loaded at `Q`
+//!   (`M` the segment of length `d_Q − d_P`, `B_Q` the segment `(Q, i + 1)`).
+//!
+//! Then `α(P, Q) = Σ shape_P · U(r_Q) + [same span] G(P, Q)`, `U` the nodal solution of the
+//! sleeper-node system. The span's own stiffness enters the global system whole (`seg(l)`),
+//! never as two pieces, so a point at `d → 0` adds no `EI/d³` entry to it: the only place a
+//! tiny piece appears is `S = A₂₂ + B₁₁` (dominated by `A₂₂`, inverted exactly as a 2×2 with
+//! no cancellation) and the products `A₁₂ S⁻¹`, which tend to the rigid transport from the
+//! node to `P`. Every quantity tends smoothly to the node value (`r_i → e_w`, `r_{i+1} → 0`,
+//! `G → 0`) and stays accurate to round-off for `d` down to 1e-13 m and below (tested, with
+//! 1e-14 m as the distance under which a point is taken on its node).
+//!
+//! ## Condensed periodic runs (issue 11 item 1)
+//!
+//! Between nodes that must be kept (the ends, the nodes of every span holding a point, and
+//! where the pattern changes), a run of `m` identical bays — equal span lengths, equal support
+//! at every interior sleeper — enters the system as one 4×4 exact dynamic stiffness: the
+//! stiffness of `2ᵏ` bays by repeated doubling (`K₂ₘ = join(Kₘ, Kₘ, k_s)`, the Schur complement
+//! of the shared middle node, [`crate::beam::SegBlocks::join`]), composed in binary for any
+//! `m`. Only the middle node's 2×2 block is ever inverted (a stiffness of the chain clamped at
+//! both ends, well conditioned); the off-diagonal blocks of a long evanescent run become tiny,
+//! which is exact. A regular track then costs `O(log N)` 2×2 operations per frequency.
+//!
+//! ## Two-sided elimination
+//!
+//! On the kept chain (`n` nodes, diagonal blocks `D`, super-diagonal blocks `B`), the left
+//! Schur complements `U_k = D_k − B_{k−1}ᵀ U_{k−1}⁻¹ B_{k−1}` and the right ones
+//! `V_k = D_k − B_k V_{k+1}⁻¹ B_kᵀ` give the diagonal blocks of the inverse
+//! `G_kk = (U_k + V_k − D_k)⁻¹`, and the solution for a load at nodes `s, s + 1` propagates
+//! outward, `x_{k+1} = −V_{k+1}⁻¹ B_kᵀ x_k` to the right and `x_{k−1} = −U_{k−1}⁻¹ B_{k−1} x_k`
+//! to the left (both in the decaying direction: stable). A receptance between two points
+//! then costs only the nodes between them, independent of the rail length.
+
+use crate::beam::{m2, Mat2, SegBlocks};
+use crate::error::{Error, Result};
+use crate::model::{Rail, Support};
+use crate::periodic::{mirror, semi_infinite_stiffness};
+use crate::C64;
+
+const Z: C64 = C64 { re: 0.0, im: 0.0 };
+const ONE: C64 = C64 { re: 1.0, im: 0.0 };
+
+/// A point closer than this to a node (or to another point) is taken on it, m. The error of
+/// doing so is `|∂α/∂x|·1e-14 m`, about 1e-13 of `|α|` (round-off); the in-span formulas are
+/// accurate well below it (tested down to 1e-13 m from a node).
+pub const POINT_ON_NODE_TOL_M: f64 = 1e-14;
+
+/// Shortest run of identical bays that is condensed (shorter runs stay in the chain).
+const MIN_RUN: usize = 4;
+
+/// Where a requested point sits on the sleeper-node skeleton.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum PointAt {
+    /// On skeleton node `k` (kept).
+    Node(usize),
+    /// Inside skeleton segment `seg` (between nodes `seg` and `seg + 1`, both kept); `kind`
+    /// indexes [`Skeleton::kinds`], `d` is the distance from node `seg`, m.
+    Span { seg: usize, kind: usize, d: f64 },
+}
+
+/// An element of the kept chain between two consecutive kept nodes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Elem {
+    /// One segment, index into `lengths`.
+    Seg(usize),
+    /// A condensed run, index into `runs`.
+    Run(usize),
+}
+
+/// A condensed run type: `m` bays of length `lengths[len]`, interior supports scaled by
+/// `scale`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct RunKind {
+    len: usize,
+    scale: f64,
+    m: usize,
+}
+
+/// The sleeper-node plan of a track for a set of points (built by [`crate::track::TrackPlan`]).
+#[derive(Debug, Clone)]
+pub struct Skeleton {
+    rail: Rail,
+    support: Support,
+    periodic: Option<(f64, f64, f64)>,
+    /// Skeleton node positions (ends and sleepers), ascending.
+    nodes: Vec<f64>,
+    /// Kept-chain index of each skeleton node (`usize::MAX` when condensed away).
+    kept_of: Vec<usize>,
+    /// Support scale at each kept node (0 where no sleeper).
+    kept_support: Vec<f64>,
+    /// Elements between kept nodes `j` and `j + 1`.
+    elems: Vec<Elem>,
+    /// Unique lengths of the segments and in-span pieces, m.
+    lengths: Vec<f64>,
+    /// Condensed run kinds.
+    runs: Vec<RunKind>,
+    /// Point kinds: `(span length, piece d, piece l − d)` as indices into `lengths`.
+    kinds: Vec<(usize, usize)>,
+    points: Vec<PointAt>,
+    /// Same-span ordered point pairs `(p, q, piece d_q − d_p)` with `d_p < d_q`.
+    pairs: Vec<(usize, usize, usize)>,
+    /// The inputs, to rebuild with or without condensation.
+    support_at: Vec<f64>,
+    point_x: Vec<f64>,
+}
+
+/// Index of `len` in `lengths` (within `tol` m, or relative 1e-14 when `tol` is `None`),
+/// appended when new.
+fn unique(lengths: &mut Vec<f64>, len: f64, tol: Option<f64>) -> usize {
+    let tol = tol.unwrap_or(1e-14 * len);
+    match lengths.iter().position(|&u| (u - len).abs() <= tol) {
+        Some(i) => i,
+        None => {
+            lengths.push(len);
+            lengths.len() - 1
+        }
+    }
+}
+
+impl Skeleton {
+    /// Build from the (already validated) skeleton nodes, their support scales and the
+    /// points; `condense` enables the condensation of runs of identical bays.
+    pub(crate) fn new(
+        rail: &Rail,
+        support: &Support,
+        periodic: Option<(f64, f64, f64)>,
+        nodes: Vec<f64>,
+        support_at: Vec<f64>,
+        points: &[f64],
+        condense: bool,
+    ) -> Self {
+        let n = nodes.len();
+        let l_total = nodes[n - 1] - nodes[0];
+        let tol = 1e-12 * l_total;
+        let mut lengths: Vec<f64> = Vec::new();
+        let seg_len: Vec<usize> = nodes
+            .windows(2)
+            .map(|w| unique(&mut lengths, w[1] - w[0], Some(tol)))
+            .collect();
+        // Locate the points.
+        let mut required = vec![false; n];
+        required[0] = true;
+        required[n - 1] = true;
+        let mut kinds: Vec<(usize, usize)> = Vec::new();
+        let mut raw: Vec<PointAt> = Vec::with_capacity(points.len());
+        for &x in points {
+            let e = nodes.partition_point(|&v| v <= x).clamp(1, n - 1) - 1;
+            let (d, rest) = (x - nodes[e], nodes[e + 1] - x);
+            let at = if d <= POINT_ON_NODE_TOL_M {
+                required[e] = true;
+                PointAt::Node(e)
+            } else if rest <= POINT_ON_NODE_TOL_M {
+                required[e + 1] = true;
+                PointAt::Node(e + 1)
+            } else {
+                required[e] = true;
+                required[e + 1] = true;
+                let a = unique(&mut lengths, d, None);
+                let b = unique(&mut lengths, rest, None);
+                let kind = match kinds.iter().position(|&k| k == (a, b)) {
+                    Some(i) => i,
+                    None => {
+                        kinds.push((a, b));
+                        kinds.len() - 1
+                    }
+                };
+                PointAt::Span { seg: e, kind, d }
+            };
+            raw.push(at);
+        }
+        // Same-span pairs.
+        let mut pairs = Vec::new();
+        for (p, a) in raw.iter().enumerate() {
+            for (q, b) in raw.iter().enumerate() {
+                if let (
+                    PointAt::Span { seg: sa, d: da, .. },
+                    PointAt::Span { seg: sb, d: db, .. },
+                ) = (a, b)
+                {
+                    if sa == sb && db - da > POINT_ON_NODE_TOL_M {
+                        let eps = unique(&mut lengths, db - da, None);
+                        pairs.push((p, q, eps));
+                    }
+                }
+            }
+        }
+        // Pattern changes: a node whose two spans differ in length keeps the node when it
+        // would sit inside a run (runs need equal spans and equal interior supports).
+        let mut kept_of = vec![usize::MAX; n];
+        let mut kept_support = Vec::new();
+        let mut elems = Vec::new();
+        let mut runs: Vec<RunKind> = Vec::new();
+        let mut e = 0; // next segment to place
+        kept_of[0] = 0;
+        kept_support.push(support_at[0]);
+        while e < n - 1 {
+            // Longest run starting at segment e: segments e..e+m, interior nodes e+1..e+m−1
+            // not required, equal length and equal interior support.
+            let mut m = 1;
+            if condense {
+                while e + m < n - 1
+                    && !required[e + m]
+                    && seg_len[e + m] == seg_len[e]
+                    && (m == 1 || support_at[e + m].to_bits() == support_at[e + 1].to_bits())
+                {
+                    m += 1;
+                }
+            }
+            if m >= MIN_RUN {
+                let rk = RunKind {
+                    len: seg_len[e],
+                    scale: support_at[e + 1],
+                    m,
+                };
+                let idx = match runs.iter().position(|r| *r == rk) {
+                    Some(i) => i,
+                    None => {
+                        runs.push(rk);
+                        runs.len() - 1
+                    }
+                };
+                elems.push(Elem::Run(idx));
+                e += m;
+            } else {
+                elems.push(Elem::Seg(seg_len[e]));
+                e += 1;
+            }
+            kept_of[e] = kept_support.len();
+            kept_support.push(support_at[e]);
+        }
+        let mut points_at = raw;
+        for p in &mut points_at {
+            if let PointAt::Node(k) = p {
+                *k = kept_of[*k];
+            }
+        }
+        let sk = Self {
+            rail: rail.clone(),
+            support: support.clone(),
+            periodic,
+            support_at,
+            point_x: points.to_vec(),
+            nodes,
+            kept_of,
+            kept_support,
+            elems,
+            lengths,
+            runs,
+            kinds,
+            points: points_at,
+            pairs,
+        };
+        debug_assert!(sk.points.iter().all(|p| match p {
+            PointAt::Node(k) => *k != usize::MAX,
+            PointAt::Span { seg, .. } =>
+                sk.kept_of[*seg] != usize::MAX && sk.kept_of[*seg + 1] == sk.kept_of[*seg] + 1,
+        }));
+        sk
+    }
+
+    /// The same plan with (`true`) or without (`false`) condensed runs.
+    pub fn rebuilt(&self, condense: bool) -> Self {
+        Self::new(
+            &self.rail,
+            &self.support,
+            self.periodic,
+            self.nodes.clone(),
+            self.support_at.clone(),
+            &self.point_x,
+            condense,
+        )
+    }
+
+    /// Number of nodes of the kept chain (after condensing runs).
+    pub fn kept_nodes(&self) -> usize {
+        self.kept_support.len()
+    }
+
+    /// Number of skeleton nodes (ends and sleepers).
+    pub fn skeleton_nodes(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Number of condensed runs in the chain.
+    pub fn condensed_runs(&self) -> usize {
+        self.elems
+            .iter()
+            .filter(|e| matches!(e, Elem::Run(_)))
+            .count()
+    }
+
+    /// Number of distinct lengths whose exact stiffness is computed per frequency.
+    pub fn unique_lengths(&self) -> usize {
+        self.lengths.len()
+    }
+
+    /// Number of planned points.
+    pub fn point_count(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Position of skeleton node `k`, m.
+    pub fn node_x(&self, k: usize) -> f64 {
+        self.nodes[k]
+    }
+
+    /// The kept nodes a point's value depends on: `(first, count)` (count 1 on a node, 2 in a
+    /// span).
+    fn point_nodes(&self, p: usize) -> (usize, usize) {
+        match self.points[p] {
+            PointAt::Node(k) => (k, 1),
+            PointAt::Span { seg, .. } => (self.kept_of[seg], 2),
+        }
+    }
+}
+
+/// Per-point data at one frequency.
+#[derive(Debug, Clone, Copy)]
+struct KindData {
+    /// Equivalent nodal loads (= shape functions) on the span's left and right node.
+    r: [[C64; 2]; 2],
+    /// `S⁻¹` of the point with the span clamped (for the same-span Green's function).
+    sinv: Mat2,
+}
+
+/// The factorised kept chain at one frequency, with buffers reused between frequencies.
+pub struct Solver<'s> {
+    sk: &'s Skeleton,
+    omega: f64,
+    segs: Vec<SegBlocks>,
+    run_k: Vec<SegBlocks>,
+    kinds: Vec<KindData>,
+    pair_g: Vec<C64>,
+    diag: Vec<Mat2>,
+    sup: Vec<Mat2>,
+    uinv: Vec<Mat2>,
+    vinv: Vec<Mat2>,
+    g: Vec<Mat2>,
+    dense: bool,
+    x: Vec<[C64; 2]>,
+}
+
+#[inline]
+fn mv(a: &Mat2, x: &[C64; 2]) -> [C64; 2] {
+    [
+        a[0][0] * x[0] + a[0][1] * x[1],
+        a[1][0] * x[0] + a[1][1] * x[1],
+    ]
+}
+
+/// `aᵀ x`.
+#[inline]
+fn mtv(a: &Mat2, x: &[C64; 2]) -> [C64; 2] {
+    [
+        a[0][0] * x[0] + a[1][0] * x[1],
+        a[0][1] * x[0] + a[1][1] * x[1],
+    ]
+}
+
+#[inline]
+fn dot(a: &[C64; 2], b: &[C64; 2]) -> C64 {
+    a[0] * b[0] + a[1] * b[1]
+}
+
+#[inline]
+fn add2(a: &[C64; 2], b: &[C64; 2]) -> [C64; 2] {
+    [a[0] + b[0], a[1] + b[1]]
+}
+
+fn numerical(omega: f64, what: &'static str, detail: &str) -> Error {
+    Error::Numerical {
+        what,
+        frequency_hz: omega / (2.0 * std::f64::consts::PI),
+        detail: detail.into(),
+    }
+}
+
+/// The exact stiffness of `m ≥ 1` identical bays (`k1` one bay, `node` the interior support
+/// block) by doubling and binary composition; `pow` is the workspace for `K(2ʲ)`.
+fn run_stiffness(k1: &SegBlocks, node: &Mat2, m: usize) -> Option<SegBlocks> {
+    let mut pow = *k1;
+    let mut acc: Option<SegBlocks> = None;
+    let mut left = m;
+    loop {
+        if left & 1 == 1 {
+            acc = Some(match acc {
+                None => pow,
+                Some(a) => a.join(&pow, node)?,
+            });
+        }
+        left >>= 1;
+        if left == 0 {
+            break;
+        }
+        pow = pow.join(&pow, node)?;
+    }
+    acc
+}
+
+impl<'s> Solver<'s> {
+    /// Workspace for a skeleton, not yet factorised.
+    pub fn empty(sk: &'s Skeleton) -> Self {
+        let n = sk.kept_nodes();
+        Self {
+            sk,
+            omega: f64::NAN,
+            segs: Vec::with_capacity(sk.lengths.len()),
+            run_k: Vec::with_capacity(sk.runs.len()),
+            kinds: Vec::with_capacity(sk.kinds.len()),
+            pair_g: Vec::with_capacity(sk.pairs.len()),
+            diag: Vec::with_capacity(n),
+            sup: Vec::with_capacity(n),
+            uinv: vec![m2::ZERO; n],
+            vinv: vec![m2::ZERO; n],
+            g: vec![m2::ZERO; n],
+            dense: false,
+            x: vec![[Z, Z]; n],
+        }
+    }
+
+    /// Whether the two-sided elimination broke down (a negligible pivot) and the dense
+    /// pivoting solver answers at this frequency.
+    pub fn used_dense_fallback(&self) -> bool {
+        self.dense
+    }
+
+    /// Assemble and factorise at `omega` rad/s (≥ 0, finite: checked by the caller).
+    pub fn refactor(&mut self, omega: f64) -> Result<()> {
+        self.omega = omega;
+        self.dense = false;
+        let sk = self.sk;
+        let fail = |what: &'static str| {
+            numerical(
+                omega,
+                what,
+                "singular span stiffness (clamped–clamped resonance)",
+            )
+        };
+        self.segs.clear();
+        self.segs.extend(
+            sk.lengths
+                .iter()
+                .map(|&l| SegBlocks::from_seg4(&sk.rail.segment(l, omega))),
+        );
+        let ks = sk.support.dynamic_stiffness(omega);
+        self.run_k.clear();
+        for r in &sk.runs {
+            let node = m2::diag(ks * r.scale, Z);
+            let k = run_stiffness(&self.segs[r.len], &node, r.m)
+                .ok_or_else(|| fail("condensed run of bays"))?;
+            self.run_k.push(k);
+        }
+        self.kinds.clear();
+        for &(a, b) in &sk.kinds {
+            let (pa, pb) = (&self.segs[a], &self.segs[b]);
+            let s = m2::add(&pa.k22, &pb.k11);
+            let sinv = m2::inv(&s).ok_or_else(|| fail("point inside a span"))?;
+            let col = [sinv[0][0], sinv[1][0]];
+            let left = mv(&pa.k12, &col);
+            let right = mtv(&pb.k12, &col);
+            self.kinds.push(KindData {
+                r: [[-left[0], -left[1]], [-right[0], -right[1]]],
+                sinv,
+            });
+        }
+        self.pair_g.clear();
+        for &(p, q, eps) in &sk.pairs {
+            let (PointAt::Span { kind: kp, .. }, PointAt::Span { kind: kq, .. }) =
+                (sk.points[p], sk.points[q])
+            else {
+                return Err(numerical(omega, "point pairs", "pair not in one span"));
+            };
+            let mseg = &self.segs[eps];
+            let bq = &self.segs[sk.kinds[kq].1];
+            let t = m2::inv(&m2::add(&mseg.k22, &bq.k11)).ok_or_else(|| fail("point pair"))?;
+            let rho = mv(&mseg.k12, &[t[0][0], t[1][0]]);
+            let si = &self.kinds[kp].sinv;
+            self.pair_g.push(-(si[0][0] * rho[0] + si[0][1] * rho[1]));
+        }
+        // Assemble the kept chain.
+        let n = sk.kept_nodes();
+        self.diag.clear();
+        self.diag.resize(n, m2::ZERO);
+        self.sup.clear();
+        self.sup.resize(n - 1, m2::ZERO);
+        for (j, e) in sk.elems.iter().enumerate() {
+            let k = match *e {
+                Elem::Seg(i) => &self.segs[i],
+                Elem::Run(i) => &self.run_k[i],
+            };
+            self.diag[j] = m2::add(&self.diag[j], &k.k11);
+            self.diag[j + 1] = m2::add(&self.diag[j + 1], &k.k22);
+            self.sup[j] = k.k12;
+        }
+        for (d, &s) in self.diag.iter_mut().zip(&sk.kept_support) {
+            if s != 0.0 {
+                d[0][0] += ks * s;
+            }
+        }
+        match sk.periodic {
+            None => {
+                let (d, s) = (&mut self.diag, &mut self.sup);
+                d[0][0] = [ONE, Z];
+                d[0][1][0] = Z;
+                s[0][0] = [Z, Z];
+                d[n - 1][0] = [ONE, Z];
+                d[n - 1][1][0] = Z;
+                s[n - 2][0][0] = Z;
+                s[n - 2][1][0] = Z;
+            }
+            Some((a, d_left, d_right)) => {
+                let right = semi_infinite_stiffness(&sk.rail, &sk.support, a, d_right, omega)?;
+                let left = if (d_left - d_right).abs() <= crate::track::NODE_MERGE_TOL_M {
+                    mirror(&right)
+                } else {
+                    mirror(&semi_infinite_stiffness(
+                        &sk.rail,
+                        &sk.support,
+                        a,
+                        d_left,
+                        omega,
+                    )?)
+                };
+                self.diag[0] = m2::add(&self.diag[0], &left);
+                self.diag[n - 1] = m2::add(&self.diag[n - 1], &right);
+            }
+        }
+        if self.eliminate().is_none() {
+            self.dense = true;
+        }
+        Ok(())
+    }
+
+    /// Left and right Schur complements and the diagonal blocks of the inverse; `None` on a
+    /// negligible pivot.
+    fn eliminate(&mut self) -> Option<()> {
+        let n = self.diag.len();
+        let inv = |a: &Mat2| -> Option<Mat2> {
+            // the block LU's pivot rule (1e-13 against the entries)
+            let det = m2::det(a);
+            let l1 = |z: C64| z.re.abs() + z.im.abs();
+            let scale = (l1(a[0][0]) * l1(a[1][1])).max(l1(a[0][1]) * l1(a[1][0]));
+            if !(l1(det) > 1e-13 * scale) || !det.is_finite() {
+                return None;
+            }
+            let r = ONE / det;
+            Some([[a[1][1] * r, -a[0][1] * r], [-a[1][0] * r, a[0][0] * r]])
+        };
+        // U_k (left), stored as inverses; keep U_k itself in g temporarily.
+        let mut u = self.diag[0];
+        self.g[0] = u;
+        self.uinv[0] = inv(&u)?;
+        for k in 1..n {
+            let b = &self.sup[k - 1];
+            let t = m2::mul(&self.uinv[k - 1], b);
+            u = m2::sub(&self.diag[k], &m2::mul(&m2::t(b), &t));
+            self.g[k] = u;
+            self.uinv[k] = inv(&u)?;
+        }
+        let mut v = self.diag[n - 1];
+        self.vinv[n - 1] = inv(&v)?;
+        self.g[n - 1] = inv(&self.g[n - 1])?;
+        for k in (0..n - 1).rev() {
+            let b = &self.sup[k];
+            let t = m2::mul(&self.vinv[k + 1], &m2::t(b));
+            v = m2::sub(&self.diag[k], &m2::mul(b, &t));
+            self.vinv[k] = inv(&v)?;
+            // G_kk = (U_k + V_k − D_k)⁻¹
+            let s = m2::sub(&m2::add(&self.g[k], &v), &self.diag[k]);
+            self.g[k] = inv(&s)?;
+        }
+        Some(())
+    }
+
+    /// The nodal loads of a unit upward force at point `p`: `(first kept node, loads)`.
+    fn loads(&self, p: usize) -> (usize, usize, [[C64; 2]; 2]) {
+        let sk = self.sk;
+        let (k, cnt) = sk.point_nodes(p);
+        let mut b = match sk.points[p] {
+            PointAt::Node(_) => [[ONE, Z], [Z, Z]],
+            PointAt::Span { kind, .. } => self.kinds[kind].r,
+        };
+        if sk.periodic.is_none() {
+            // Simply supported ends take the w-load themselves (identity rows).
+            let last = sk.kept_nodes() - 1;
+            for (j, bj) in b.iter_mut().enumerate().take(cnt) {
+                if k + j == 0 || k + j == last {
+                    bj[0] = Z;
+                }
+            }
+        }
+        (k, cnt, b)
+    }
+
+    /// Solve for a unit force at point `from`; `x` holds the nodal solution on kept nodes
+    /// `lo..=hi` afterwards.
+    fn solve(&mut self, from: usize, lo: usize, hi: usize) -> Result<()> {
+        let (k, cnt, b) = self.loads(from);
+        if self.dense {
+            return self.solve_dense(k, cnt, &b);
+        }
+        let n = self.diag.len();
+        let (lo, hi) = (lo.min(k), hi.max(k + cnt - 1).min(n - 1));
+        // x at the load nodes
+        let gk = self.g[k];
+        if cnt == 1 {
+            self.x[k] = mv(&gk, &b[0]);
+        } else {
+            let gk1 = self.g[k + 1];
+            // G_{k+1,k} = −V_{k+1}⁻¹ B_kᵀ G_kk, G_{k,k+1} = G_{k+1,k}ᵀ
+            let g10 = m2::neg(&m2::mul(
+                &self.vinv[k + 1],
+                &m2::mul(&m2::t(&self.sup[k]), &gk),
+            ));
+            self.x[k] = add2(&mv(&gk, &b[0]), &mtv(&g10, &b[1]));
+            self.x[k + 1] = add2(&mv(&g10, &b[0]), &mv(&gk1, &b[1]));
+        }
+        for j in k + cnt..=hi {
+            let t = mtv(&self.sup[j - 1], &self.x[j - 1]);
+            let y = mv(&self.vinv[j], &t);
+            self.x[j] = [-y[0], -y[1]];
+        }
+        for j in (lo..k).rev() {
+            let t = mv(&self.sup[j], &self.x[j + 1]);
+            let y = mv(&self.uinv[j], &t);
+            self.x[j] = [-y[0], -y[1]];
+        }
+        Ok(())
+    }
+
+    /// Dense partial-pivoting LU of the kept chain (the fallback).
+    fn solve_dense(&mut self, k: usize, cnt: usize, b: &[[C64; 2]; 2]) -> Result<()> {
+        use faer::linalg::solvers::Solve;
+        let n = self.diag.len();
+        let (diag, sup) = (&self.diag, &self.sup);
+        let a = faer::Mat::<C64>::from_fn(2 * n, 2 * n, |r, c| {
+            let (i, a) = (r / 2, r % 2);
+            let (j, bb) = (c / 2, c % 2);
+            if i == j {
+                diag[i][a][bb]
+            } else if j == i + 1 {
+                sup[i][a][bb]
+            } else if i == j + 1 {
+                sup[j][bb][a]
+            } else {
+                Z
+            }
+        });
+        let mut rhs = faer::Mat::<C64>::zeros(2 * n, 1);
+        for (j, bj) in b.iter().enumerate().take(cnt) {
+            rhs[(2 * (k + j), 0)] = bj[0];
+            rhs[(2 * (k + j) + 1, 0)] = bj[1];
+        }
+        let x = a.partial_piv_lu().solve(&rhs);
+        for (i, xi) in self.x.iter_mut().enumerate() {
+            *xi = [x[(2 * i, 0)], x[(2 * i + 1, 0)]];
+        }
+        if self.x.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(numerical(
+                self.omega,
+                "dense track solve",
+                "non-finite solution (singular dynamic stiffness)",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The deflection at point `at` from the current nodal solution for a force at `from`.
+    fn value(&self, at: usize, from: usize) -> C64 {
+        let sk = self.sk;
+        match sk.points[at] {
+            PointAt::Node(k) => self.x[k][0],
+            PointAt::Span { seg, kind, d } => {
+                let k = sk.kept_of[seg];
+                let r = &self.kinds[kind].r;
+                let mut v = dot(&r[0], &self.x[k]) + dot(&r[1], &self.x[k + 1]);
+                if let PointAt::Span {
+                    seg: s2,
+                    kind: k2,
+                    d: d2,
+                } = sk.points[from]
+                {
+                    if s2 == seg {
+                        v += if (d2 - d).abs() <= POINT_ON_NODE_TOL_M {
+                            self.kinds[k2].sinv[0][0]
+                        } else {
+                            let (p, q) = if d < d2 { (at, from) } else { (from, at) };
+                            match sk.pairs.iter().position(|&(a, b, _)| a == p && b == q) {
+                                Some(i) => self.pair_g[i],
+                                None => C64::new(f64::NAN, f64::NAN),
+                            }
+                        };
+                    }
+                }
+                v
+            }
+        }
+    }
+
+    /// Receptances from each source to each target: `out[s][t] = α(x_targets[t], x_sources[s])`,
+    /// m/N. Each source costs the kept nodes between it and its farthest target.
+    pub fn receptances(
+        &mut self,
+        sources: &[usize],
+        targets: &[usize],
+        out: &mut [Vec<C64>],
+    ) -> Result<()> {
+        let sk = self.sk;
+        let (mut lo, mut hi) = (usize::MAX, 0);
+        for &t in targets {
+            let (k, c) = sk.point_nodes(t);
+            lo = lo.min(k);
+            hi = hi.max(k + c - 1);
+        }
+        for (si, &s) in sources.iter().enumerate() {
+            self.solve(s, lo, hi)?;
+            for (ti, &t) in targets.iter().enumerate() {
+                out[si][ti] = self.value(t, s);
+            }
+        }
+        Ok(())
+    }
+
+    /// Receptance `α(x_at, x_from)`, m/N.
+    pub fn receptance(&mut self, at: usize, from: usize) -> Result<C64> {
+        let (k, c) = self.sk.point_nodes(at);
+        self.solve(from, k, k + c - 1)?;
+        Ok(self.value(at, from))
+    }
+
+    /// Deflection at every kept node for a unit force at `from`, with node positions, m, m/N.
+    pub fn kept_response(&mut self, from: usize) -> Result<Vec<(f64, C64)>> {
+        let n = self.diag.len();
+        self.solve(from, 0, n - 1)?;
+        let sk = self.sk;
+        Ok(sk
+            .kept_of
+            .iter()
+            .enumerate()
+            .filter(|(_, &k)| k != usize::MAX)
+            .map(|(i, &k)| (sk.nodes[i], self.x[k][0]))
+            .collect())
+    }
+}
