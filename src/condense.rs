@@ -29,6 +29,22 @@
 //! `G → 0`) and stays accurate to round-off for `d` down to 1e-13 m and below (tested, with
 //! 1e-14 m as the distance under which a point is taken on its node).
 //!
+//! ## Which points are nodes
+//!
+//! The in-span formulas go through the span's clamped–clamped problem, which resonates: near
+//! a clamped–clamped natural frequency of the span (≈ 1495 Hz for a 0.6 m UIC60 Timoshenko
+//! span, ≈ 2840 Hz for the paper's Euler rail) `seg(l)`, `S⁻¹` and the nodal solution all carry
+//! the pole and their sum cancels it, losing `(d/l)²/δ²` digits (`δ` the relative distance to
+//! the pole: 5e-10 of `|α|` at mid-span at 1500 Hz, measured). A point as a node has no such
+//! cancellation but costs `(l/d)³` ulps for its short piece. So:
+//! - a point at least `l/8` from both ends of its span becomes a node of the chain (≤ 8³ ulps);
+//! - a point nearer an end stays inside the span, and the span gets a node at its middle
+//!   (no support), so the in-span formulas work on a half span (its resonances ~4× higher,
+//!   above the bands of interest) with `d/l ≤ 1/4`.
+//!
+//! Every point keeps its exact position either way; a point within [`POINT_ON_NODE_TOL_M`] of
+//! a node is on it. One factorisation still serves every planned point.
+//!
 //! ## Condensed periodic runs (issue 11 item 1)
 //!
 //! Between nodes that must be kept (the ends, the nodes of every span holding a point, and
@@ -118,8 +134,10 @@ pub struct Skeleton {
     points: Vec<PointAt>,
     /// Same-span ordered point pairs `(p, q, piece d_q − d_p)` with `d_p < d_q`.
     pairs: Vec<(usize, usize, usize)>,
-    /// The inputs, to rebuild with or without condensation.
-    support_at: Vec<f64>,
+    /// The inputs (sleeper and end nodes, their support scales, the points), to rebuild with
+    /// or without condensation.
+    base_nodes: Vec<f64>,
+    base_support: Vec<f64>,
     point_x: Vec<f64>,
 }
 
@@ -148,6 +166,8 @@ impl Skeleton {
         points: &[f64],
         condense: bool,
     ) -> Self {
+        let (base_nodes, base_support) = (nodes.clone(), support_at.clone());
+        let (nodes, support_at) = insert_point_nodes(nodes, support_at, points);
         let n = nodes.len();
         let l_total = nodes[n - 1] - nodes[0];
         let tol = 1e-12 * l_total;
@@ -257,7 +277,8 @@ impl Skeleton {
             rail: rail.clone(),
             support: support.clone(),
             periodic,
-            support_at,
+            base_nodes,
+            base_support,
             point_x: points.to_vec(),
             nodes,
             kept_of,
@@ -283,8 +304,8 @@ impl Skeleton {
             &self.rail,
             &self.support,
             self.periodic,
-            self.nodes.clone(),
-            self.support_at.clone(),
+            self.base_nodes.clone(),
+            self.base_support.clone(),
             &self.point_x,
             condense,
         )
@@ -331,6 +352,56 @@ impl Skeleton {
             PointAt::Span { seg, .. } => (self.kept_of[seg], 2),
         }
     }
+}
+
+/// A point at least this fraction of its span from both ends becomes a node of the chain.
+const CENTRAL: f64 = 1.0 / 8.0;
+
+/// Nodes for the points (module docs, "which points are nodes"): a point at least
+/// [`CENTRAL`]·l from both ends of its span becomes a node (the pieces are then no shorter
+/// than l/8, so their stiffness costs at most ~8³ ulps of conditioning); every span that
+/// still holds a point near one of its ends gets a node at its middle, so that the in-span
+/// formulas work on half a span, whose clamped–clamped resonances lie ~4× higher in frequency
+/// than the span's. Inserted nodes carry no support.
+fn insert_point_nodes(
+    mut nodes: Vec<f64>,
+    mut support_at: Vec<f64>,
+    points: &[f64],
+) -> (Vec<f64>, Vec<f64>) {
+    let n0 = nodes.len();
+    let span_of =
+        |nodes: &[f64], x: f64| nodes.partition_point(|&v| v <= x).clamp(1, nodes.len() - 1) - 1;
+    let mut sorted = points.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    for &x in &sorted {
+        let e = span_of(&nodes, x);
+        let l = nodes[e + 1] - nodes[e];
+        if (x - nodes[e]).min(nodes[e + 1] - x) >= CENTRAL * l {
+            nodes.insert(e + 1, x);
+            support_at.insert(e + 1, 0.0);
+        }
+    }
+    let mut mids = Vec::new();
+    for &x in &sorted {
+        let e = span_of(&nodes, x);
+        let (d, rest) = (x - nodes[e], nodes[e + 1] - x);
+        if d.min(rest) > POINT_ON_NODE_TOL_M {
+            let mid = 0.5 * (nodes[e] + nodes[e + 1]);
+            if mids
+                .last()
+                .is_none_or(|&m: &f64| (m - mid).abs() > POINT_ON_NODE_TOL_M)
+            {
+                mids.push(mid);
+            }
+        }
+    }
+    for mid in mids {
+        let e = span_of(&nodes, mid);
+        nodes.insert(e + 1, mid);
+        support_at.insert(e + 1, 0.0);
+    }
+    debug_assert!(nodes.len() >= n0);
+    (nodes, support_at)
 }
 
 /// Per-point data at one frequency.

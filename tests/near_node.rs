@@ -56,7 +56,12 @@ fn tracks() -> Vec<(&'static str, Track)> {
     vec![
         (
             "euler, single layer, simply supported",
-            make(Rail::default(), Support::default(), Ends::SimplySupported, 41),
+            make(
+                Rail::default(),
+                Support::default(),
+                Ends::SimplySupported,
+                41,
+            ),
         ),
         (
             "timoshenko, two layers, simply supported",
