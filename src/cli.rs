@@ -189,6 +189,9 @@ pub struct DecayArgs {
     /// Run on a rail of this length (same spacing and support) instead of the model's, m.
     #[arg(long = "rail-length", value_name = "M")]
     pub rail_length: Option<f64>,
+    /// Worker threads for the frequencies (default: all cores). Output does not depend on it.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
 }
 
 #[derive(Args, Debug)]
@@ -224,6 +227,9 @@ pub struct Common {
     /// Frequency step, Hz (> 0).
     #[arg(long, value_name = "F", default_value_t = 1.0)]
     pub df: f64,
+    /// Worker threads for the frequencies (default: all cores). Output does not depend on it.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
 }
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
@@ -484,11 +490,17 @@ fn receptance(a: &ReceptanceArgs) -> Result<Vec<u8>, CliError> {
                 ));
             }
             let plan = track.plan(&[a.at, from])?;
-            let mut fact = crate::track::Factored::empty(&plan);
-            for &f in &freqs {
-                fact.refactor(2.0 * std::f64::consts::PI * f)?;
-                rows.push((f, fact.receptance(0, 1)?));
-            }
+            let r = par_frequencies(a.common.threads, &freqs, |chunk| {
+                let mut fact = crate::track::Factored::empty(&plan);
+                chunk
+                    .iter()
+                    .map(|&f| {
+                        fact.refactor(2.0 * std::f64::consts::PI * f)?;
+                        fact.receptance(0, 1)
+                    })
+                    .collect()
+            })?;
+            rows.extend(freqs.iter().copied().zip(r));
         }
         Method::Modal => {
             let modes = a.modes.unwrap_or(2 * model.layout.sleepers);
@@ -496,10 +508,13 @@ fn receptance(a: &ReceptanceArgs) -> Result<Vec<u8>, CliError> {
                 return Err(CliError::input("--modes: must be at least 1, got 0"));
             }
             let plan = ModalPlan::new(&track, modes, &[a.at, from])?;
-            for &f in &freqs {
-                let r = plan.receptances(2.0 * std::f64::consts::PI * f)?;
-                rows.push((f, r[(0, 1)]));
-            }
+            let r = par_frequencies(a.common.threads, &freqs, |chunk| {
+                chunk
+                    .iter()
+                    .map(|&f| Ok(plan.receptances(2.0 * std::f64::consts::PI * f)?[(0, 1)]))
+                    .collect()
+            })?;
+            rows.extend(freqs.iter().copied().zip(r));
         }
     }
     let mut out = String::with_capacity(rows.len() * 64);
@@ -544,7 +559,9 @@ fn psd(a: &PsdArgs) -> Result<Vec<u8>, CliError> {
     let freqs = frequency_grid(a.common.fmin, a.common.fmax, a.common.df, false)?;
     let coupled = Coupled::new(&model, x_v, &[x_o], &[load])?;
     let speed = a.speed / 3.6;
-    let g = coupled.psd_curve(&model, &freqs, speed, 0, 0)?;
+    let g = par_frequencies(a.common.threads, &freqs, |chunk| {
+        coupled.psd_curve(&model, chunk, speed, 0, 0)
+    })?;
     let mut out = String::with_capacity(freqs.len() * 32);
     out.push_str("frequency_hz,psd_m2_per_hz\n");
     for (f, g) in freqs.iter().zip(g) {
@@ -767,8 +784,97 @@ fn decay_cmd(a: &DecayArgs) -> Result<Vec<u8>, CliError> {
         };
         CliError::input(format!("{flag}: {}, got {}", e.rule, e.given))
     })?;
-    let bands = crate::decay::en15461(&model, &opts)?;
+    let bands = en15461_parallel(&model, &opts, a.threads)?;
     Ok(crate::decay::decay_csv(&bands).into_bytes())
+}
+
+/// [`crate::decay::en15461`] with the receptances of every band frequency computed in
+/// parallel first (the same track, points and solver per frequency, so the same numbers),
+/// then fed to [`crate::decay::en15461_from_fn`] in its order: the same result, byte for byte,
+/// on any number of threads.
+fn en15461_parallel(
+    model: &Model,
+    opts: &crate::decay::En15461Options,
+    threads: Option<usize>,
+) -> Result<Vec<crate::decay::BandDecay>, CliError> {
+    model.validate()?;
+    opts.validate()?;
+    let a = model.layout.spacing();
+    let mut m = model.clone();
+    if let Some(l) = opts.rail_length_m {
+        // as en15461: N' = round(L'/a) sleepers at the same spacing; its errors name the flag
+        let n = (l / a).round();
+        if !(2.0..=100_000.0).contains(&n) {
+            return Ok(crate::decay::en15461(model, opts)?);
+        }
+        let n = n as usize;
+        m.layout = crate::model::Layout::new(n as f64 * a, n);
+    }
+    let Ok(x0) = crate::decay::en15461_x0(&m.layout, opts.positions) else {
+        return Ok(crate::decay::en15461(model, opts)?);
+    };
+    let step = m.layout.spacing();
+    let d: Vec<f64> = (0..opts.positions).map(|n| n as f64 * step).collect();
+    let points: Vec<f64> = d.iter().map(|v| x0 + v).collect();
+    if points.last().is_none_or(|&x| !(x < m.layout.length_m)) {
+        return Ok(crate::decay::en15461(model, opts)?);
+    }
+    let track = Track::from_model(&m);
+    let plan = track.plan(&points)?;
+    let freqs: Vec<f64> = opts
+        .bands()
+        .into_iter()
+        .flat_map(|b| crate::decay::band_grid(b, opts.freqs_per_band))
+        .map(|(f, _)| f)
+        .collect();
+    let targets: Vec<usize> = (0..points.len()).collect();
+    let a2 = par_frequencies(threads, &freqs, |chunk| {
+        let mut fact = crate::track::Factored::empty(&plan);
+        let mut cols = vec![vec![crate::C64::new(0.0, 0.0); points.len()]];
+        chunk
+            .iter()
+            .map(|&f| {
+                fact.refactor(2.0 * std::f64::consts::PI * f)?;
+                fact.receptances(&[0], &targets, &mut cols)?;
+                Ok(cols[0].iter().map(|z| z.norm_sqr()).collect::<Vec<f64>>())
+            })
+            .collect()
+    })?;
+    let sub = crate::decay::En15461Options {
+        rail_length_m: None,
+        ..opts.clone()
+    };
+    let mut next = a2.into_iter();
+    Ok(crate::decay::en15461_from_fn(&d, &sub, |_, out| {
+        if let Some(v) = next.next() {
+            out.copy_from_slice(&v);
+        }
+        Ok(())
+    })?)
+}
+
+/// Map `f` over `freqs` in ordered chunks on `threads` workers (or the global pool) and
+/// concatenate: each chunk is computed exactly as a serial loop would, so the result does not
+/// depend on the thread count.
+fn par_frequencies<T: Send>(
+    threads: Option<usize>,
+    freqs: &[f64],
+    f: impl Fn(&[f64]) -> crate::error::Result<Vec<T>> + Sync,
+) -> Result<Vec<T>, CliError> {
+    use rayon::prelude::*;
+    let run = || -> crate::error::Result<Vec<T>> {
+        let workers = rayon::current_num_threads().max(1);
+        if workers == 1 || freqs.len() < 64 {
+            return f(freqs);
+        }
+        let chunk = freqs.len().div_ceil(4 * workers).max(16);
+        let parts: Vec<Vec<T>> = freqs
+            .par_chunks(chunk)
+            .map(&f)
+            .collect::<crate::error::Result<_>>()?;
+        Ok(parts.into_iter().flatten().collect())
+    };
+    Ok(with_threads(threads, run)??)
 }
 
 /// Decay-rate check of one count: EN 15461 mean over the bands inside the objective band,
