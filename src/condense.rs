@@ -419,6 +419,8 @@ pub struct Solver<'s> {
     omega: f64,
     segs: Vec<SegBlocks>,
     run_k: Vec<SegBlocks>,
+    /// Doubling tables `K(2ʲ)` per bay type `(length index, support scale bits)`.
+    pow: Vec<((usize, u64), Vec<SegBlocks>)>,
     kinds: Vec<KindData>,
     pair_g: Vec<C64>,
     diag: Vec<Mat2>,
@@ -465,26 +467,30 @@ fn numerical(omega: f64, what: &'static str, detail: &str) -> Error {
     }
 }
 
-/// The exact stiffness of `m ≥ 1` identical bays (`k1` one bay, `node` the interior support
-/// block) by doubling and binary composition; `pow` is the workspace for `K(2ʲ)`.
-fn run_stiffness(k1: &SegBlocks, node: &Mat2, m: usize) -> Option<SegBlocks> {
-    let mut pow = *k1;
+/// The exact stiffness of `m ≥ 1` identical bays by binary composition of `pow[j] = K(2ʲ)`
+/// (one bay's stiffness doubled `j` times, [`doubling_table`]); `node` is the interior support
+/// block.
+fn run_stiffness(pow: &[SegBlocks], node: &Mat2, m: usize) -> Option<SegBlocks> {
     let mut acc: Option<SegBlocks> = None;
-    let mut left = m;
-    loop {
-        if left & 1 == 1 {
+    for (j, p) in pow.iter().enumerate() {
+        if (m >> j) & 1 == 1 {
             acc = Some(match acc {
-                None => pow,
-                Some(a) => a.join(&pow, node)?,
+                None => *p,
+                Some(a) => a.join(p, node)?,
             });
         }
-        left >>= 1;
-        if left == 0 {
-            break;
-        }
-        pow = pow.join(&pow, node)?;
     }
     acc
+}
+
+/// Extend `pow` (starting from one bay, `pow[0]`) by doubling, `K(2ʲ⁺¹) = join(K(2ʲ), K(2ʲ),
+/// node)` (the Schur complement of the shared middle node), until it covers `m` bays.
+fn doubling_table(pow: &mut Vec<SegBlocks>, node: &Mat2, m: usize) -> Option<()> {
+    while (1usize << pow.len()) <= m {
+        let last = *pow.last()?;
+        pow.push(last.join(&last, node)?);
+    }
+    Some(())
 }
 
 impl<'s> Solver<'s> {
@@ -496,6 +502,7 @@ impl<'s> Solver<'s> {
             omega: f64::NAN,
             segs: Vec::with_capacity(sk.lengths.len()),
             run_k: Vec::with_capacity(sk.runs.len()),
+            pow: Vec::new(),
             kinds: Vec::with_capacity(sk.kinds.len()),
             pair_g: Vec::with_capacity(sk.pairs.len()),
             diag: Vec::with_capacity(n),
@@ -534,10 +541,21 @@ impl<'s> Solver<'s> {
         );
         let ks = sk.support.dynamic_stiffness(omega);
         self.run_k.clear();
+        self.pow.clear();
         for r in &sk.runs {
             let node = m2::diag(ks * r.scale, Z);
-            let k = run_stiffness(&self.segs[r.len], &node, r.m)
-                .ok_or_else(|| fail("condensed run of bays"))?;
+            let key = (r.len, r.scale.to_bits());
+            let t = match self.pow.iter().position(|(k, _)| *k == key) {
+                Some(t) => t,
+                None => {
+                    self.pow.push((key, vec![self.segs[r.len]]));
+                    self.pow.len() - 1
+                }
+            };
+            let table = &mut self.pow[t].1;
+            doubling_table(table, &node, r.m).ok_or_else(|| fail("condensed run of bays"))?;
+            let k =
+                run_stiffness(table, &node, r.m).ok_or_else(|| fail("condensed run of bays"))?;
             self.run_k.push(k);
         }
         self.kinds.clear();
