@@ -463,3 +463,142 @@ fn modal_method_refuses_other_rail_models() {
         assert_eq!(code, 0, "{err}");
     }
 }
+
+/// A study with two line types, each a small envelope, and study-level counts apart from
+/// both, so that which envelope and which counts were used shows in the output.
+const TWO_LINE_TYPES: &str = r#"
+[envelope]
+band_hz = [600, 1200]
+df_hz = 5
+refine = false
+
+[search]
+sleepers = [70, 71]
+top = 1
+
+[[line_types]]
+name = "slow"
+sleepers = [80, 82]
+[line_types.envelope]
+speeds_kmh = [40]
+loads = ["AW0"]
+
+[[line_types]]
+name = "fast"
+sleepers = [84, 85]
+[line_types.envelope]
+speeds_kmh = [100, 120]
+loads = ["AW1"]
+"#;
+
+fn sweep_rows(csv: &str) -> Vec<usize> {
+    csv.lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn sweep_takes_the_line_type_envelope_and_counts() {
+    let study = tmp_file("two-line-types.toml", TWO_LINE_TYPES);
+    let s = study.to_str().unwrap();
+    // The line type's envelope (one speed, one load) and counts (80..82) …
+    let (code, by_line, err) = sleeper(&["sweep", "--study", s, "--line-type", "slow"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("sweep: envelope of line type 'slow'") && err.contains("two-line-types"),
+        "stderr names the envelope used: {err}"
+    );
+    assert_eq!(sweep_rows(&by_line), vec![80, 81, 82]);
+    // … give the same rows, byte for byte, as the same envelope spelt out in flags.
+    let (code, by_flags, err) = sleeper(&[
+        "sweep",
+        "--study",
+        s,
+        "--speeds",
+        "40",
+        "--loads",
+        "AW0",
+        "--sleepers",
+        "80..82",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(by_line, by_flags);
+    assert!(err.contains("sweep: the study's [envelope]"), "{err}");
+    // The worst speed is the line type's only speed.
+    for l in by_line.lines().skip(1) {
+        let cols: Vec<&str> = l.split(',').collect();
+        let v: f64 = cols[4].parse().unwrap();
+        assert!((v - 40.0).abs() < 1e-9, "worst speed {v}");
+        assert_eq!(cols[5], "AW0");
+    }
+    // The other line type: its counts and its speeds; explicit flags still override.
+    let (code, fast, err) = sleeper(&[
+        "sweep",
+        "--study",
+        s,
+        "--line-type",
+        "fast",
+        "--speeds",
+        "120",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(sweep_rows(&fast), vec![84, 85]);
+    for l in fast.lines().skip(1) {
+        let cols: Vec<&str> = l.split(',').collect();
+        let v: f64 = cols[4].parse().unwrap();
+        assert!((v - 120.0).abs() < 1e-9, "worst speed {v}");
+        assert_eq!(cols[5], "AW1");
+    }
+    // No --line-type on a study with several: the study's envelope and counts, said so.
+    let (code, plain, err) = sleeper(&["sweep", "--study", s]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(sweep_rows(&plain), vec![70, 71]);
+    assert!(
+        err.contains("slow, fast") && err.contains("--line-type"),
+        "{err}"
+    );
+    // The CSV header is the contract, whatever the envelope.
+    assert_eq!(by_line.lines().next(), plain.lines().next());
+}
+
+#[test]
+fn unknown_line_type_is_bad_input() {
+    let study = tmp_file("two-line-types-bad.toml", TWO_LINE_TYPES);
+    let s = study.to_str().unwrap();
+    for cmd in ["sweep", "optimise"] {
+        let (code, out, err) = sleeper(&[cmd, "--study", s, "--line-type", "metro"]);
+        assert_eq!(code, 2, "{cmd}: {err}");
+        assert!(out.is_empty());
+        assert!(
+            err.contains("--line-type")
+                && err.contains("'slow'")
+                && err.contains("'fast'")
+                && err.contains("'metro'"),
+            "{cmd}: {err}"
+        );
+    }
+}
+
+#[test]
+fn optimise_says_which_envelope() {
+    let study = tmp_file("two-line-types-opt.toml", TWO_LINE_TYPES);
+    let s = study.to_str().unwrap();
+    let (code, out, err) = sleeper(&["optimise", "--study", s, "--line-type", "slow", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let src = v["envelope_source"].as_str().unwrap();
+    assert!(src.contains("line type 'slow'"), "{src}");
+    assert_eq!(v["envelope"]["speeds_kmh"], serde_json::json!([40.0]));
+    let counts: Vec<u64> = v["sweep"]["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["sleepers"].as_u64().unwrap())
+        .collect();
+    assert_eq!(counts, vec![80, 81, 82]);
+    let (code, md, err) = sleeper(&["optimise", "--study", s]);
+    assert_eq!(code, 0, "{err}");
+    assert!(md.contains("Envelope: the study's [envelope]"), "{md}");
+    assert!(err.contains("slow, fast"), "{err}");
+}

@@ -160,6 +160,11 @@ pub struct EnvelopeArgs {
     /// Skip the Brent refinement of peak frequency and worst speed (grid values only).
     #[arg(long = "no-refine")]
     pub no_refine: bool,
+    /// Take the envelope and the counts of this `[[line_types]]` entry of the study (the
+    /// flags above still override it). Default: the study's `[envelope]` and
+    /// `[search] sleepers`.
+    #[arg(long = "line-type", value_name = "NAME")]
+    pub line_type: Option<String>,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
@@ -722,14 +727,16 @@ pub fn progress_bar(len: usize, what: &str) -> indicatif::ProgressBar {
     pb
 }
 
-/// Counts from `--sleepers` or the study's `[search] sleepers`, each checked.
+/// Counts from `--sleepers`, else `default` (the line type's or the study's
+/// `[search] sleepers`), each checked.
 fn counts_from(
     flag: Option<&String>,
     spec: &crate::study::spec::StudySpec,
+    default: Vec<usize>,
 ) -> Result<Vec<usize>, CliError> {
     let counts = match flag {
         Some(s) => parse_counts("--sleepers", s)?,
-        None => spec.search.counts(),
+        None => default,
     };
     for &n in &counts {
         let mut m = spec.model.clone();
@@ -738,16 +745,97 @@ fn counts_from(
     Ok(counts)
 }
 
+/// The envelope and counts `sweep` and `optimise` start from (before the flags), and a line
+/// saying where they came from.
+pub struct EnvelopeBase {
+    pub envelope: crate::design::objective::Envelope,
+    pub counts: Vec<usize>,
+    /// Which envelope: "envelope of line type 'urban' (studies/line-types.toml)" or
+    /// "the study's [envelope]".
+    pub source: String,
+    /// A note for stderr when the study has line types and none was chosen.
+    pub note: Option<String>,
+}
+
+/// The base of `sweep` / `optimise`: the `--line-type` entry of the resolved study, or the
+/// study's `[envelope]` and `[search] sleepers`.
+pub fn envelope_base(
+    a: &EnvelopeArgs,
+    spec: &crate::study::spec::StudySpec,
+) -> Result<EnvelopeBase, CliError> {
+    let file = a
+        .study
+        .as_deref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|| "the paper defaults".to_string());
+    let Some(name) = &a.line_type else {
+        let note = if spec.line_types.len() > 1 {
+            let names: Vec<&str> = spec.line_types.iter().map(|l| l.name.as_str()).collect();
+            Some(format!(
+                "the study defines {} line types ({}); using the study's [envelope] and \
+[search] sleepers (choose one with --line-type NAME)",
+                names.len(),
+                names.join(", ")
+            ))
+        } else {
+            None
+        };
+        return Ok(EnvelopeBase {
+            envelope: spec.envelope.clone(),
+            counts: spec.search.counts(),
+            source: "the study's [envelope]".to_string(),
+            note,
+        });
+    };
+    let stem = a
+        .study
+        .as_deref()
+        .and_then(|p| p.file_stem())
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "study".into());
+    let resolved = spec.resolve(&stem).map_err(|e| {
+        let at = a
+            .study
+            .as_deref()
+            .map(|p| format!("--study {}", p.display()))
+            .unwrap_or_else(|| "study".into());
+        CliError::input(format!("{at}: {e}"))
+    })?;
+    let Some(lt) = resolved.line_types.iter().find(|l| &l.name == name) else {
+        let names: Vec<String> = resolved
+            .line_types
+            .iter()
+            .map(|l| format!("'{}'", l.name))
+            .collect();
+        return Err(CliError::input(format!(
+            "--line-type: must be one of the line types of the study ({}), got '{name}'",
+            names.join(", ")
+        )));
+    };
+    Ok(EnvelopeBase {
+        envelope: lt.envelope.clone(),
+        counts: lt.counts.clone(),
+        source: format!("envelope of line type '{}' ({file})", lt.name),
+        note: None,
+    })
+}
+
 fn sweep_cmd(a: &SweepArgs) -> Result<Vec<u8>, CliError> {
     let spec = load_study(a.envelope.study.as_deref())?;
-    let counts = counts_from(a.sleepers.as_ref(), &spec)?;
-    let env = envelope_from_args(&a.envelope, &spec.envelope, &spec.model)?;
+    let base = envelope_base(&a.envelope, &spec)?;
+    let counts = counts_from(a.sleepers.as_ref(), &spec, base.counts)?;
+    let env = envelope_from_args(&a.envelope, &base.envelope, &spec.model)?;
     let ev = crate::design::objective::Evaluator::new(&spec.model, &env)?;
     let pb = progress_bar(counts.len(), "sweep");
     let sweep = with_threads(a.envelope.threads, || {
         crate::design::search::sweep(&ev, &counts, &|| pb.inc(1))
     })??;
     pb.finish_and_clear();
+    // Only on success: an error stays the one line on stderr.
+    if let Some(note) = &base.note {
+        eprintln!("sweep: {note}");
+    }
+    eprintln!("sweep: {}", base.source);
     Ok(sweep_csv(&sweep, env.statistic).into_bytes())
 }
 
@@ -786,6 +874,9 @@ pub struct DecayCheck {
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct OptimiseReport {
     pub envelope: crate::design::objective::Envelope,
+    /// Which envelope the flags were applied over: "envelope of line type 'urban' (FILE)" or
+    /// "the study's [envelope]".
+    pub envelope_source: String,
     pub sweep: crate::design::search::Sweep,
     pub valleys: Vec<usize>,
     pub peaks: Vec<usize>,
@@ -831,8 +922,10 @@ pub fn decay_check(
 
 fn optimise_cmd(a: &OptimiseArgs) -> Result<Vec<u8>, CliError> {
     let spec = load_study(a.envelope.study.as_deref())?;
-    let counts = counts_from(a.sleepers.as_ref(), &spec)?;
-    let env = envelope_from_args(&a.envelope, &spec.envelope, &spec.model)?;
+    let base = envelope_base(&a.envelope, &spec)?;
+    let counts = counts_from(a.sleepers.as_ref(), &spec, base.counts)?;
+    let env = envelope_from_args(&a.envelope, &base.envelope, &spec.model)?;
+    let envelope_source = base.source;
     let top = a.top.unwrap_or(spec.search.top);
     if top == 0 {
         return Err(CliError::input("--top: must be at least 1, got 0"));
@@ -869,6 +962,7 @@ fn optimise_cmd(a: &OptimiseArgs) -> Result<Vec<u8>, CliError> {
             ];
             Ok(OptimiseReport {
                 envelope: env.clone(),
+                envelope_source: envelope_source.clone(),
                 valleys: sweep.valleys(),
                 peaks: sweep.peaks(),
                 en15461_agrees: verification[0].en15461_mean_db_per_m
@@ -881,6 +975,9 @@ fn optimise_cmd(a: &OptimiseArgs) -> Result<Vec<u8>, CliError> {
         },
     )??;
     pb.finish_and_clear();
+    if let Some(note) = &base.note {
+        eprintln!("optimise: {note}");
+    }
     if a.json {
         let mut s = serde_json::to_string_pretty(&report)
             .map_err(|e| CliError::failure(format!("JSON: {e}")))?;
@@ -907,6 +1004,11 @@ pub fn optimise_markdown(r: &OptimiseReport) -> String {
         e.df_hz,
         e.positions,
         e.position_stat
+    );
+    let _ = writeln!(
+        s,
+        "Envelope: {} (command-line flags applied on top).\n",
+        r.envelope_source
     );
     let _ = writeln!(s, "## Ranking\n");
     let _ = writeln!(s, "| rank | sleepers | spacing (m) | objective ({}) | at (Hz) | speed (km/h) | load | f_pp (Hz) | extremum |", e.statistic.unit_label());

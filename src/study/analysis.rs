@@ -202,13 +202,15 @@ pub fn finish(s: &ResolvedStudy, cases: Vec<Vec<CaseResult>>) -> Result<StudyRes
         .collect::<Result<Vec<_>>>()?;
     let f = &s.figures;
     let load = s.model.load(f.load.as_deref().unwrap_or("AW0"))?.clone();
+    let (band, df, _) = crate::study::results::fig2_band(s);
+    let n_freqs = ((band[1] - band[0]) / df * (1.0 + 1e-12)).floor() as usize + 1;
     let psd_curves = f
         .sleepers
         .par_iter()
         .map(|&n| -> Result<(usize, Vec<(f64, f64)>)> {
             let mut m = s.model.clone();
             m.layout.sleepers = n;
-            let freqs: Vec<f64> = (0..=1500).map(|i| 500.0 + i as f64).collect();
+            let freqs: Vec<f64> = (0..n_freqs).map(|i| band[0] + i as f64 * df).collect();
             let c = Coupled::new(
                 &m,
                 m.vehicle_x(),

@@ -112,3 +112,45 @@ pub fn line_loads(s: &ResolvedStudy, l: &ResolvedLineType) -> Vec<String> {
         l.envelope.loads.clone()
     }
 }
+
+/// The band and grid step of the Fig. 2 PSD curves: the widest of the line types' envelope
+/// bands (lowest start, highest end) on the finest of their grids, and a phrase saying where
+/// it comes from (for the figure title).
+pub fn fig2_band(s: &ResolvedStudy) -> ([f64; 2], f64, String) {
+    let lines = &s.line_types;
+    let Some(first) = lines.first() else {
+        return (
+            [500.0, 2000.0],
+            1.0,
+            "no line type: 500–2000 Hz".to_string(),
+        );
+    };
+    let mut lo = first;
+    let mut hi = first;
+    let mut df = first.envelope.df_hz;
+    for l in lines {
+        if l.envelope.band_hz[0] < lo.envelope.band_hz[0] {
+            lo = l;
+        }
+        if l.envelope.band_hz[1] > hi.envelope.band_hz[1] {
+            hi = l;
+        }
+        df = df.min(l.envelope.df_hz);
+    }
+    let band = [lo.envelope.band_hz[0], hi.envelope.band_hz[1]];
+    let same = lines.iter().all(|l| {
+        (l.envelope.band_hz[0] - band[0]).abs() <= 1e-9 * band[0]
+            && (l.envelope.band_hz[1] - band[1]).abs() <= 1e-9 * band[1]
+    });
+    let source = if lines.len() == 1 {
+        format!("band of line type '{}'", first.name)
+    } else if same {
+        "band of every line type".to_string()
+    } else {
+        format!(
+            "widest band of the line types: from '{}', to '{}'",
+            lo.name, hi.name
+        )
+    };
+    (band, df, source)
+}

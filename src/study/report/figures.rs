@@ -141,6 +141,7 @@ pub fn figures(r: &StudyResults) -> Vec<(String, String)> {
 fn fig2_psd(r: &StudyResults) -> String {
     let f = &r.study.figures;
     let fig_load = f.load.clone().unwrap_or_default();
+    let (band, _, band_source) = crate::study::results::fig2_band(&r.study);
     let psd: Vec<Series> = r
         .psd_curves
         .iter()
@@ -148,8 +149,8 @@ fn fig2_psd(r: &StudyResults) -> String {
         .collect();
     line_chart(&chart(
         &format!(
-            "Rail displacement PSD at the observation point, {} km/h, {} (paper Fig. 2)",
-            f.speed_kmh, fig_load
+            "Rail displacement PSD at the observation point, {} km/h, {}, {}–{} Hz ({}) (paper Fig. 2)",
+            f.speed_kmh, fig_load, band[0], band[1], band_source
         ),
         "frequency (Hz)",
         "PSD (m²/Hz)",

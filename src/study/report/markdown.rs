@@ -2,7 +2,178 @@
 
 use std::fmt::Write as _;
 
+use crate::physics::model::{BeamTheory, Contact, Ends, Model, Rail, Support, Vehicle};
 use crate::study::results::{line_loads, LineResult, StudyResults};
+
+/// One paragraph describing the model actually resolved: rail theory and section, ends,
+/// layout, support, input spectrum, vehicle and contact. Every phrase comes from `m`; with
+/// the paper's defaults it reads "Rail 50 m, simply supported, sleepers at (i − ½)L/N; EI = …".
+pub fn model_summary(m: &Model) -> String {
+    let r = &m.rail;
+    let mut s = format!("Rail {} m", m.layout.length_m);
+    match r.ends {
+        Ends::SimplySupported => s.push_str(", simply supported"),
+        Ends::Periodic => s.push_str(
+            ", periodic ends (exact semi-infinite periodic track beyond both ends, Floquet \
+waves at the nominal spacing L/N)",
+        ),
+    }
+    match &m.layout.positions_m {
+        None => s.push_str(", sleepers at (i − ½)L/N"),
+        Some(p) => {
+            let gaps: Vec<f64> = p.windows(2).map(|w| w[1] - w[0]).collect();
+            let lo = gaps.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = gaps.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            s.push_str(&format!(
+                ", {} sleepers at explicit positions (layout.positions_m; gaps {lo:.4}–{hi:.4} m)",
+                p.len()
+            ));
+        }
+    }
+    if let Some(pt) = &m.layout.perturbation {
+        s.push_str(&format!(
+            ", construction tolerances given (position σ = {:e} m, support stiffness σ_rel = {}; \
+the cases here use the nominal track)",
+            pt.position_std_m, pt.pad_stiffness_rel_std
+        ));
+    }
+    let section = section_name(r);
+    match r.theory {
+        BeamTheory::Euler => {
+            s.push_str(&format!("; EI = {:.4e} N·m²", r.bending_stiffness()));
+            let default_factor = Rail::default().inertia_factor;
+            if (r.inertia_factor - default_factor).abs() > 1e-12 * default_factor
+                || !section.is_empty()
+            {
+                s.push_str(&format!(
+                    " (Euler beam, {} × the table I_r{section})",
+                    r.inertia_factor
+                ));
+            }
+        }
+        BeamTheory::Timoshenko => s.push_str(&format!(
+            "; Timoshenko rail{section}: EI = {:.4e} N·m² (full I_r), κ = {}, G = {:.4e} Pa, \
+A = {:.4e} m²",
+            r.bending_stiffness(),
+            r.shear_coefficient,
+            r.shear_modulus(),
+            r.area_m2
+        )),
+    }
+    s.push_str(&format!(", m = {} kg/m", r.mass_per_length_kg_per_m));
+    if r.loss_factor > 0.0 {
+        s.push_str(&format!(", rail loss factor η_r = {}", r.loss_factor));
+    }
+    s.push_str("; ");
+    s.push_str(&support_summary(&m.support));
+    s.push_str(&format!("; input {}", m.irregularity.label()));
+    s.push_str("; ");
+    s.push_str(&vehicle_summary(&m.vehicle));
+    s.push_str(", ");
+    s.push_str(&contact_summary(&m.contact));
+    if let Some(x) = m.setup.observation_x_m {
+        s.push_str(&format!("; observation point at {x} m"));
+    }
+    if let Some(x) = m.setup.vehicle_x_m {
+        s.push_str(&format!("; carbody centre at {x} m"));
+    }
+    s
+}
+
+/// ", section UIC60" when the section values are a preset other than the default (CHN60),
+/// ", section CHN60" when they are CHN60 and the theory is not the default, else "".
+fn section_name(r: &Rail) -> String {
+    let same = |p: &Rail| {
+        p.youngs_modulus_pa.to_bits() == r.youngs_modulus_pa.to_bits()
+            && p.second_moment_m4.to_bits() == r.second_moment_m4.to_bits()
+            && p.mass_per_length_kg_per_m.to_bits() == r.mass_per_length_kg_per_m.to_bits()
+            && p.area_m2.to_bits() == r.area_m2.to_bits()
+    };
+    if same(&Rail::uic60()) {
+        ", section UIC60 (60E1)".to_string()
+    } else if same(&Rail::chn60()) {
+        if r.theory == BeamTheory::Timoshenko {
+            ", section CHN60".to_string()
+        } else {
+            String::new()
+        }
+    } else {
+        ", section from the study's values".to_string()
+    }
+}
+
+fn support_summary(sp: &Support) -> String {
+    match &sp.layer {
+        None => format!(
+            "pads K_p = {:.3e} N/m, C_p = {:.3e} N·s/m",
+            sp.pad_stiffness_n_per_m, sp.pad_damping_n_s_per_m
+        ),
+        Some(l) => {
+            let pad = match l.pad_loss_factor {
+                Some(eta) => format!("loss factor η_p = {eta}"),
+                None => format!("C_p = {:.3e} N·s/m", sp.pad_damping_n_s_per_m),
+            };
+            let layer = match l.loss_factor {
+                Some(eta) => format!("loss factor η_b = {eta}"),
+                None => format!("C_b = {:.3e} N·s/m", l.damping_n_s_per_m),
+            };
+            format!(
+                "two-layer support: pad K_p = {:.3e} N/m, {pad}, on a sleeper mass M_s = {} kg \
+on a layer K_b = {:.3e} N/m, {layer}",
+                sp.pad_stiffness_n_per_m, l.sleeper_mass_kg, l.stiffness_n_per_m
+            )
+        }
+    }
+}
+
+fn vehicle_summary(v: &Vehicle) -> String {
+    if v == &Vehicle::default() {
+        "10-DOF half metro car".to_string()
+    } else {
+        format!(
+            "10-DOF half car (carbody {} kg, bogie {} kg, wheelset {} kg; primary {:.3e} N/m, \
+secondary {:.3e} N/m)",
+            v.carbody_mass_kg,
+            v.bogie_mass_kg,
+            v.wheelset_mass_kg,
+            v.primary_stiffness_n_per_m,
+            v.secondary_stiffness_n_per_m
+        )
+    }
+}
+
+fn contact_summary(c: &Contact) -> String {
+    let r_default = (c.wheel_radius_m - Contact::default().wheel_radius_m).abs() <= 1e-12;
+    match (c.stiffness_n_per_m, c.hertz_constant) {
+        (Some(k), _) => {
+            format!("linearised Hertz contact of the given stiffness K_H = {k:.3e} N/m")
+        }
+        (None, Some(g)) => format!(
+            "linearised Hertz contact (G = {g:e} m/N^(2/3), R = {} m)",
+            c.wheel_radius_m
+        ),
+        (None, None) if !r_default => format!(
+            "linearised Hertz contact (G = 4.57·R^−0.149·1e-8, R = {} m)",
+            c.wheel_radius_m
+        ),
+        (None, None) => "linearised Hertz contact".to_string(),
+    }
+}
+
+/// The paper note's "this study uses …" phrase: the input spectrum and the contact constant.
+fn input_and_contact(m: &Model) -> String {
+    let input = match &m.irregularity {
+        crate::physics::spectra::Spectrum::Sato { a } => format!("the Sato roughness A = {a:e}"),
+        other => format!("the input {}", other.label()),
+    };
+    let c = &m.contact;
+    let contact = match (c.stiffness_n_per_m, c.hertz_constant) {
+        (Some(k), _) => format!("a given contact stiffness K_H = {k:.3e} N/m"),
+        (None, Some(g)) => format!("G = {g:e} m/N^(2/3)"),
+        (None, None) => "G = 4.57·R^−0.149·1e-8 (MODEL.md)".to_string(),
+    };
+    format!("{input} and {contact}")
+}
 
 /// The report's Markdown.
 pub fn markdown(r: &StudyResults) -> String {
@@ -12,16 +183,9 @@ pub fn markdown(r: &StudyResults) -> String {
     let _ = writeln!(s, "# Sleeper spacing study: {}\n", st.name);
     let _ = writeln!(
         s,
-        "Rail {} m, simply supported, sleepers at (i − ½)L/N; EI = {:.4e} N·m², m = {} kg/m; \
-pads K_p = {:.3e} N/m, C_p = {:.3e} N·s/m; input {}; 10-DOF half metro car, linearised Hertz \
-contact. The resolved study (every default filled in) is `study.resolved.json`; all numbers are \
-in `results.json` and `tables/`.\n",
-        m.layout.length_m,
-        m.rail.bending_stiffness(),
-        m.rail.mass_per_length_kg_per_m,
-        m.support.pad_stiffness_n_per_m,
-        m.support.pad_damping_n_s_per_m,
-        m.irregularity.label()
+        "{}. The resolved study (every default filled in) is `study.resolved.json`; all numbers \
+are in `results.json` and `tables/`.\n",
+        model_summary(m)
     );
     let _ = writeln!(s, "## Recommendations\n");
     let _ = writeln!(
@@ -306,8 +470,7 @@ antinode. The alternation is a property of where the response is read, not of th
 the position envelope (vehicle and observation point moved together across a bay) it mostly \
 disappears (see a study with `positions = 4`).\n\
 - Where it differs and why: (1) the paper names neither its irregularity spectrum nor its \
-contact constant; this study uses the Sato roughness A = 4.15e-8 and G = 4.57·R^−0.149·1e-8 \
-(MODEL.md), so absolute PSD levels are not the paper's; (2) the paper's eq. 5 sums the whole \
+contact constant; this study uses {}, so absolute PSD levels are not the paper's; (2) the paper's eq. 5 sums the whole \
 vehicle's weight into the contact load; here P is the static load of one wheel (1/8 of it), \
 which makes K_H smaller by 8^{{1/3}} = 2 and lowers the wheel–rail contact resonance (it scales \
 with √K_H); (3) the four wheels' phases give the PSD a comb of period \
@@ -317,6 +480,7 @@ the paper's plots at coarse resolution cannot; (4) the paper's Fig. 7 finds a fa
 75 than for 88 sleepers; here eq. 9 (rms over 40–80 km/h, first load case) gives {}. A decay \
 rate measures propagation along the rail, the objective the response at one point, so the two \
 need not order the counts the same way.\n",
+        input_and_contact(&r.study.model),
         if r.paper_pair.len() == 2 {
             format!(
                 "{:.2} dB/m for {} and {:.2} dB/m for {} sleepers ({})",

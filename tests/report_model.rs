@@ -1,0 +1,105 @@
+//! `report.md` describes the model actually resolved (issue 12, item 12): rail theory, ends,
+//! layout, support, input, contact, generated from the resolved study, never a literal.
+
+use sleeper_spacing::study::report::render;
+use sleeper_spacing::study::results::StudyResults;
+use sleeper_spacing::study::spec::parse_study;
+
+/// `report.md` of a study with no computed cases (the header and the paper note need only
+/// the resolved study; rendering computes no physics).
+fn report_md(toml: &str) -> String {
+    let study = parse_study(toml).unwrap().resolve("t").unwrap();
+    let r = StudyResults {
+        study,
+        lines: Vec::new(),
+        psd_curves: Vec::new(),
+        paper_pair: Vec::new(),
+    };
+    let files = render(&r).unwrap();
+    String::from_utf8(files[std::path::Path::new("report.md")].clone()).unwrap()
+}
+
+#[test]
+fn header_describes_timoshenko_periodic_two_layers_fra() {
+    let md = report_md(
+        r#"
+[model.rail]
+preset = "uic60"
+theory = "timoshenko"
+ends = "periodic"
+[model.support]
+pad_stiffness_n_per_m = 1.2e8
+[model.support.layer]
+sleeper_mass_kg = 140
+stiffness_n_per_m = 5e7
+damping_n_s_per_m = 6e4
+pad_loss_factor = 0.25
+[model.irregularity]
+kind = "fra"
+class = 5
+[figures]
+paper_note = true
+"#,
+    );
+    let header = md.lines().nth(2).unwrap();
+    for want in [
+        "Timoshenko",
+        "UIC60",
+        "periodic ends",
+        "sleepers at (i − ½)L/N",
+        "two-layer support",
+        "K_p = 1.200e8 N/m",
+        "η_p = 0.25",
+        "M_s = 140 kg",
+        "K_b = 5.000e7 N/m",
+        "C_b = 6.000e4 N·s/m",
+        "FRA class 5",
+        "linearised Hertz contact",
+    ] {
+        assert!(header.contains(want), "header lacks '{want}': {header}");
+    }
+    for wrong in ["simply supported", "Sato"] {
+        assert!(!md.contains(wrong), "report says '{wrong}':\n{md}");
+    }
+    // The paper note names the input actually used.
+    assert!(md.contains("this study uses the input FRA class 5"), "{md}");
+}
+
+#[test]
+fn header_describes_explicit_layout_and_given_contact() {
+    let positions: Vec<String> = (0..50)
+        .map(|i| format!("{}", 0.3 + 0.6 * i as f64 + if i == 5 { 0.05 } else { 0.0 }))
+        .collect();
+    let md = report_md(&format!(
+        "[model.layout]\nlength_m = 30.0\nsleepers = 50\npositions_m = [{}]\n\
+[model.layout.perturbation]\nposition_std_m = 0.005\n\
+[model.contact]\nstiffness_n_per_m = 1.5e9\n[model.rail]\ninertia_factor = 1.0\n\
+[search]\nsleepers = [50, 50]\n[figures]\nsleepers = [50]\n",
+        positions.join(", ")
+    ));
+    let header = md.lines().nth(2).unwrap();
+    for want in [
+        "simply supported",
+        "50 sleepers at explicit positions",
+        "gaps 0.5500–0.6500 m",
+        "position σ = 5e-3 m",
+        "Euler beam, 1 × the table I_r",
+        "K_H = 1.500e9 N/m",
+        "Sato A=4.15e-8",
+    ] {
+        assert!(header.contains(want), "header lacks '{want}': {header}");
+    }
+    assert!(!header.contains("(i − ½)L/N"), "{header}");
+}
+
+#[test]
+fn default_header_is_the_paper_text() {
+    let md = report_md("");
+    assert_eq!(
+        md.lines().nth(2).unwrap(),
+        "Rail 50 m, simply supported, sleepers at (i − ½)L/N; EI = 4.9679e6 N·m², m = 60.64 \
+kg/m; pads K_p = 5.000e7 N/m, C_p = 7.500e4 N·s/m; input Sato A=4.15e-8; 10-DOF half metro \
+car, linearised Hertz contact. The resolved study (every default filled in) is \
+`study.resolved.json`; all numbers are in `results.json` and `tables/`."
+    );
+}
