@@ -396,7 +396,27 @@ fn decay_csv_header_and_rows() {
     assert!(lines[5].starts_with("250,") && lines[5].ends_with(",2.000000"));
     assert!(lines[18].starts_with("5000,") && lines[18].ends_with(",0.800000"));
     assert!(csv.ends_with('\n'));
-    assert_eq!(csv, decay_csv(&bands), "deterministic");
+    // Every row parsed back is the band it was written from: the centre exactly, the decay
+    // and the limit to the 6 decimals written (half a unit of the last place, 5e-7 dB/m);
+    // an empty limit cell exactly where the band has no limit.
+    for (line, b) in lines[1..].iter().zip(&bands) {
+        let cols: Vec<&str> = line.split(',').collect();
+        assert_eq!(cols.len(), 3, "{line}");
+        let band: f64 = cols[0].parse().unwrap();
+        assert!((band - b.band_hz).abs() <= 1e-12 * b.band_hz, "{line}");
+        let decay: f64 = cols[1].parse().unwrap();
+        assert!(
+            b.decay_db_per_m.is_finite() && b.decay_db_per_m > 0.0,
+            "{line}"
+        );
+        assert!((decay - b.decay_db_per_m).abs() <= 5e-7, "{line} vs {b:?}");
+        if b.limit_db_per_m.is_finite() {
+            let limit: f64 = cols[2].parse().unwrap();
+            assert!((limit - b.limit_db_per_m).abs() <= 5e-7, "{line} vs {b:?}");
+        } else {
+            assert!(cols[2].is_empty(), "{line}");
+        }
+    }
     assert_eq!(decay_csv(&[]), "band_hz,decay_db_per_m,limit_db_per_m\n");
 }
 

@@ -207,19 +207,85 @@ fn perturbed_tracks_reproducible_and_distinct() {
     ));
 }
 
-/// The generator: golden values (the same on every platform: integer SplitMix64, IEEE basic
-/// operations and the portable logarithm only), and the statistics of the truncated normal
-/// (mean 0, standard deviation 0.98658 for truncation at ±3).
+/// The generator: SplitMix64's published reference outputs, the normals against Marsaglia's
+/// polar method written out on reference uniforms, the normal's moments and tails, and the
+/// statistics of the truncated normal (mean 0, standard deviation 0.98658 for truncation at
+/// ±3).
 #[test]
 fn generator_golden_values_and_statistics() {
     let mut r = SplitMix64::new(0);
     // SplitMix64 reference outputs for seed 0 (Vigna's splitmix64.c)
     assert_eq!(r.next_u64(), 0xE220_A839_7B1D_CDAF);
     assert_eq!(r.next_u64(), 0x6E78_9E6A_A1B9_65F4);
+    // The normals against a closed form: Marsaglia's polar method written out here on the
+    // uniforms of an independent SplitMix64 (Vigna's reference algorithm, checked above on
+    // its published outputs), with libm's logarithm. The only difference allowed is
+    // `portable_ln` against libm (≤ 4 ulp, tested below): 1e-14 relative.
+    let mut reference = 0u64;
+    let mut next = || {
+        reference = reference.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = reference;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    };
+    assert_eq!(next(), 0xE220_A839_7B1D_CDAF);
+    assert_eq!(next(), 0x6E78_9E6A_A1B9_65F4);
+    let mut reference_normal = || loop {
+        let u = 2.0 * (((next() >> 11) as f64 + 0.5) / 9_007_199_254_740_992.0) - 1.0;
+        let v = 2.0 * (((next() >> 11) as f64 + 0.5) / 9_007_199_254_740_992.0) - 1.0;
+        let s = u * u + v * v;
+        if s > 0.0 && s < 1.0 {
+            return u * (-2.0 * s.ln() / s).sqrt();
+        }
+    };
+    let mut r = SplitMix64::new(0);
+    r.next_u64();
+    r.next_u64();
+    for k in 0..10_000 {
+        let (got, want) = (r.normal(), reference_normal());
+        assert!(
+            (got - want).abs() <= 1e-14 * want.abs().max(1.0),
+            "normal {k}: {got} vs {want}"
+        );
+    }
+    // The untruncated normal, statistically: N = 400 000 draws of one stream; mean,
+    // variance and the two-sided tail fractions P(|z| > 1, 2, 3) = 0.31731, 0.04550,
+    // 0.00270 within 5 standard errors (σ/√N; for a fraction √(p(1 − p)/N); for the
+    // variance √(2/N)). A generator or transform error of the size of a missing factor
+    // (√2, a wrong tail) is hundreds of standard errors away.
     let mut r = SplitMix64::stream(2024, 5, 1);
-    let z: Vec<u64> = (0..4).map(|_| r.normal().to_bits()).collect();
-    eprintln!("golden normals for stream(2024, 5, 1): {z:#x?}");
-    assert_eq!(z, GOLDEN_NORMALS);
+    let n = 400_000usize;
+    let (mut s1, mut s2) = (0.0, 0.0);
+    let mut tails = [0usize; 3];
+    for _ in 0..n {
+        let z = r.normal();
+        s1 += z;
+        s2 += z * z;
+        for (k, t) in tails.iter_mut().enumerate() {
+            if z.abs() > (k + 1) as f64 {
+                *t += 1;
+            }
+        }
+    }
+    let nf = n as f64;
+    let mean = s1 / nf;
+    let var = s2 / nf - mean * mean;
+    assert!(mean.abs() < 5.0 / nf.sqrt(), "mean {mean}");
+    assert!(
+        (var - 1.0).abs() < 5.0 * (2.0 / nf).sqrt(),
+        "variance {var}"
+    );
+    for (k, p) in [0.317_310_5, 0.045_500_26, 0.002_699_8].iter().enumerate() {
+        let got = tails[k] as f64 / nf;
+        let se = (p * (1.0 - p) / nf).sqrt();
+        assert!(
+            (got - p).abs() < 5.0 * se,
+            "P(|z| > {}) = {got}, expected {p} ± {}",
+            k + 1,
+            5.0 * se
+        );
+    }
     let mut r = SplitMix64::stream(1, 0, 1);
     let n = 200_000;
     let (mut s1, mut s2) = (0.0, 0.0);
@@ -257,15 +323,6 @@ fn generator_golden_values_and_statistics() {
     }
     assert!(portable_ln(0.0).is_nan() && portable_ln(-1.0).is_nan());
 }
-
-/// `stream(2024, 5, 1).normal()` ×4 as bits (≈ −0.818, 0.408, −1.003, 1.020), recorded on
-/// x86-64 Linux; any platform must reproduce them exactly.
-const GOLDEN_NORMALS: [u64; 4] = [
-    0xbfea_2ffb_4a47_8698,
-    0x3fda_1afc_d73e_e8e1,
-    0xbff0_0db2_240c_0f62,
-    0x3ff0_5162_2006_68fc,
-];
 
 /// Two-layer support (MODEL.md §1): `k_s = k_p(k_b − ω²M_s)/(k_p + k_b − ω²M_s)` equals the
 /// direct solve of the 2-DOF system (rail node and sleeper mass), with dashpots and with loss

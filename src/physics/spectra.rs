@@ -1305,30 +1305,55 @@ mod tests {
         assert!(s.spatial_psd(4.0001).abs() < f64::MIN_POSITIVE);
     }
 
+    /// A sum of spectra against values of each part computed by hand from the source
+    /// formulas (not through `spatial_psd` of the parts): Sato `A/(4π²n³)` for two
+    /// coefficients, FRA class 6 `2π·k·A_v·Ω_c²/(Ω²(Ω² + Ω_c²))·1e-4` at `Ω = 2πn` with the
+    /// published `k = 0.25`, `A_v = 0.0339 cm²·rad/m`, `Ω_c = 0.8245 rad/m`, and a two-node
+    /// table, log-log linear (`1e-5·(n/0.1)⁻³` between 0.1 and 1 cycle/m, 0 outside).
+    /// Tolerance 1e-12 relative: rounding in the powers and `ln`/`powf` only.
     #[test]
     fn sum_equals_sum_of_parts() {
-        let parts = vec![
-            Spectrum::default(),
-            Spectrum::Fra { class: 6 },
-            Spectrum::Iso3095Limit,
-            Spectrum::TbT3352,
-        ];
+        let table = Spectrum::Table {
+            points: vec![
+                TablePoint {
+                    n_cycles_per_m: 0.1,
+                    psd: 1e-5,
+                },
+                TablePoint {
+                    n_cycles_per_m: 1.0,
+                    psd: 1e-8,
+                },
+            ],
+        };
         let s = Spectrum::Sum {
-            parts: parts.clone(),
+            parts: vec![
+                Spectrum::Sato { a: 4.15e-8 },
+                Spectrum::Sato { a: 1e-7 },
+                Spectrum::Fra { class: 6 },
+                table,
+            ],
         };
-        for n in [0.003, 0.05, 1.0, 2.5, 40.0, 300.0, 1000.0] {
-            let expect: f64 = parts.iter().map(|p| p.spatial_psd(n)).sum();
-            assert_relative_eq!(s.spatial_psd(n), expect, max_relative = 1e-15);
+        let pi2 = 4.0 * std::f64::consts::PI * std::f64::consts::PI;
+        for n in [0.003, 0.05, 0.1, 0.3, 0.7, 1.0, 2.5, 40.0] {
+            let sato = (4.15e-8 + 1e-7) / (pi2 * n * n * n);
+            let om = 2.0 * std::f64::consts::PI * n;
+            let wc2 = 0.8245f64 * 0.8245;
+            let fra = 2.0 * std::f64::consts::PI * 0.25 * 0.0339 * wc2
+                / (om * om * (om * om + wc2))
+                * 1e-4;
+            let tab = if (0.1..=1.0).contains(&n) {
+                1e-5 * (n / 0.1f64).powi(-3)
+            } else {
+                0.0
+            };
+            assert_relative_eq!(s.spatial_psd(n), sato + fra + tab, max_relative = 1e-12);
         }
-        // Two equal parts double the PSD (the two-sided → one-sided reading, if wanted).
-        let twice = Spectrum::Sum {
-            parts: vec![Spectrum::TbT3352, Spectrum::TbT3352],
-        };
-        assert_relative_eq!(
-            twice.spatial_psd(0.1),
-            2.0 * Spectrum::TbT3352.spatial_psd(0.1),
-            max_relative = 1e-15
-        );
+        // At 0.5 cycle/m, the three parts as numbers (computed separately, 7 digits): Sato
+        // 1.415e-7/(4π²·0.125) = 2.867389e-8, FRA class 6 at Ω = π rad/m 3.476748e-8, the
+        // table 1e-5·5⁻³ = 8e-8.
+        let at = s.spatial_psd(0.5);
+        let want = 2.867_389e-8 + 3.476_748e-8 + 8e-8;
+        assert!((at - want).abs() < 1e-6 * want, "{at} vs {want}");
     }
 
     proptest::proptest! {
