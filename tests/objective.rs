@@ -132,13 +132,91 @@ fn fig6_alternation_and_position_envelope() {
             .collect::<Vec<_>>()
     );
     assert!(zm < 0.5 * zf);
-    // every position's worst is at most the envelope's worst
     for r in &moved.rows {
         assert_eq!(r.result.per_position.len(), 4);
-        for w in &r.result.per_position {
-            assert!(w.value <= r.result.value * (1.0 + 1e-12));
+    }
+}
+
+/// The position envelope's worst case against a brute force that shares none of the
+/// evaluator's scan: for each of 4 positions across a bay (vehicle and observation point
+/// moved by `a·p/4`), each load and each speed, a separate `Coupled` and its `psd_curve`
+/// over the whole grid; the maximum of all those curves. Without refinement the evaluator's
+/// worst, each position's worst and every grid cell must equal the brute-force maxima
+/// (1e-12 relative: the same PSD values, only summation order may differ); with
+/// refinement the worst can only be higher (sub-grid and Brent polish), and no more than the
+/// comb between grid points allows (here < 30 %).
+#[test]
+fn position_envelope_worst_is_the_brute_force_max() {
+    let mut model = Model::default();
+    model.layout.sleepers = 84;
+    let env = Envelope {
+        speeds_kmh: vec![40.0, 80.0],
+        loads: vec!["AW0".into(), "AW3".into()],
+        band_hz: [900.0, 1500.0],
+        df_hz: 1.0,
+        positions: 4,
+        refine: false,
+        ..Envelope::default()
+    };
+    let a = model.layout.spacing();
+    let freqs: Vec<f64> = (0..=600).map(|i| 900.0 + i as f64).collect();
+    let mut brute = [0.0f64; 4];
+    let mut cells = [[[0.0f64; 2]; 2]; 4];
+    for (p, b) in brute.iter_mut().enumerate() {
+        let off = a * p as f64 / 4.0;
+        for (l, name) in env.loads.iter().enumerate() {
+            let load = model.load(name).unwrap().clone();
+            let c = Coupled::new(
+                &model,
+                model.vehicle_x() + off,
+                &[model.observation_x() + off],
+                &[load],
+            )
+            .unwrap();
+            for (si, &v) in env.speeds_kmh.iter().enumerate() {
+                let g = c.psd_curve(&model, &freqs, v / 3.6, 0, 0).unwrap();
+                let m = g.iter().copied().fold(0.0, f64::max);
+                cells[p][l][si] = m;
+                *b = b.max(m);
+            }
         }
     }
+    let overall = brute.iter().copied().fold(0.0, f64::max);
+    let close = |x: f64, y: f64| (x - y).abs() <= 1e-12 * y;
+    let r = Evaluator::new(&model, &env)
+        .unwrap()
+        .evaluate(&model)
+        .unwrap();
+    assert!(close(r.value, overall), "{} vs {overall}", r.value);
+    for p in 0..4 {
+        assert!(close(r.per_position[p].value, brute[p]), "position {p}");
+        for l in 0..2 {
+            for si in 0..2 {
+                assert!(
+                    close(r.grid[p][l][si], cells[p][l][si]),
+                    "cell {p} {l} {si}"
+                );
+            }
+        }
+    }
+    // The positions differ, so the max over them is a real choice.
+    let spread = brute.iter().copied().fold(f64::INFINITY, f64::min) / overall;
+    assert!(spread < 0.99, "positions all alike: {brute:?}");
+    let refined = Evaluator::new(
+        &model,
+        &Envelope {
+            refine: true,
+            ..env
+        },
+    )
+    .unwrap()
+    .evaluate(&model)
+    .unwrap();
+    assert!(
+        refined.value >= overall * (1.0 - 1e-12) && refined.value < 1.3 * overall,
+        "refined {} vs grid {overall}",
+        refined.value
+    );
 }
 
 /// Construction tolerances: the objective's mean and spread over seeded perturbed tracks are
