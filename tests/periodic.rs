@@ -136,7 +136,9 @@ fn periodic_ends_match_long_damped_rail() {
             rail.theory,
             (n_w + 2 * m_pad) as f64 * A
         );
-        assert!(worst < 1e-6);
+        // The README's claim: equal to 1e-12 (measured 6.8e-13 Euler, 2.1e-13 Timoshenko:
+        // the 200 sleepers of damped rail each side leave e^{-200·Im μ}, far below rounding).
+        assert!(worst < 1e-12, "{:?}: {worst:e}", rail.theory);
     }
 }
 

@@ -322,8 +322,8 @@ fn peak_frequency(track: &Track, x: f64, f0: f64, f1: f64) -> f64 {
     best.0
 }
 
-/// Issue 5: Timoshenko UIC60 at 0.6 m spacing puts the mid-span pinned–pinned resonance in
-/// 1000–1100 Hz; the Euler beam with the same section (full I, inertia factor 1) puts it near
+/// Issue 5: Timoshenko UIC60 at 0.6 m spacing puts the mid-span pinned–pinned resonance at
+/// 1067 Hz (README); the Euler beam with the same section (full I, inertia factor 1) puts it near
 /// 1420 Hz (paper eq. 8: π/(2a²)√(EI/m) = 1420 Hz for EI = 2.1e11 × 3.0383e-5). Track: 84
 /// sleepers at 0.6 m (50.4 m, simply supported), the paper's pads, mid-span point 25.2 m.
 #[test]
@@ -358,11 +358,13 @@ fn uic60_pinned_pinned_at_0_6_m() {
         timo.rotary_inertia(),
         timo.cutoff_hz()
     );
+    // The README's numbers, 1067 Hz and 1421 Hz, to their last digit (±0.5 Hz; the scan
+    // step is 0.05 Hz; measured 1067.30 and 1420.85 Hz).
     assert!(
-        (1000.0..=1100.0).contains(&f_timo),
+        (f_timo - 1067.0).abs() <= 0.5,
         "Timoshenko pinned–pinned {f_timo} Hz"
     );
-    assert!((f_euler - 1420.0).abs() < 15.0, "Euler {f_euler} Hz");
+    assert!((f_euler - 1421.0).abs() <= 0.5, "Euler {f_euler} Hz");
     // Both peaks lie within 1 % of their free-span formulas (supports sit at the nodes).
     assert!((f_timo - f_timo_formula).abs() < 0.01 * f_timo_formula);
     assert!((f_euler - f_euler_formula).abs() < 0.01 * f_euler_formula);

@@ -212,3 +212,158 @@ proptest! {
         prop_assert!(aa.im <= 1e-10 * aa.norm(), "Im α(x,x) = {} > 0", aa.im);
     }
 }
+
+/// The dense fallback, reached: with a point `x_p` halfway to the first sleeper, the block
+/// LU's second pivot is the condensed stiffness of the rail `[0, x_s1]` pinned at 0 and held
+/// (w = θ = 0) at `x_s1` with an interior node `x_p` — singular at that beam's natural
+/// frequency (`βl = 3.9266`, pinned–clamped, ≈ 7.7 kHz for the paper rail and `x_s1 = a/2`).
+/// Undamped rail, so the leading block is real and its determinant changes sign: bisection
+/// to the last bit puts the pivot at rounding level, the block LU refuses it (relative
+/// determinant < 1e-13), and the dense partial-pivoting LU answers. The whole track is not
+/// singular there: the answer equals the dense reference (1e-12, the same computation), and
+/// is near the smooth value of the receptance (see the bound below).
+#[test]
+fn dense_fallback_is_used_and_correct() {
+    use sleeper_spacing::physics::beam::euler_segment;
+    let track = paper_track(83);
+    let model = Model {
+        layout: Layout::new(50.0, 83),
+        ..Model::default()
+    };
+    let x_s1 = model.layout.sleeper_positions()[0];
+    let x_p = 0.5 * x_s1;
+    let plan = track.plan(&[x_p]).unwrap();
+    let ei = C64::new(model.rail.bending_stiffness(), 0.0);
+    let m = model.rail.mass_per_length_kg_per_m;
+    // det of the leading block over (θ0, w1, θ1): segments [0, x_p], [x_p, x_s1], w0 = 0.
+    let det = |omega: f64| -> f64 {
+        let k1 = euler_segment(ei, m, x_p, omega);
+        let k2 = euler_segment(ei, m, x_s1 - x_p, omega);
+        let a = [
+            [k1[1][1], k1[1][2], k1[1][3]],
+            [k1[2][1], k1[2][2] + k2[0][0], k1[2][3] + k2[0][1]],
+            [k1[3][1], k1[3][2] + k2[1][0], k1[3][3] + k2[1][1]],
+        ];
+        let d = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+        d.re
+    };
+    let w0 = (3.9266 / x_s1).powi(2) * (model.rail.bending_stiffness() / m).sqrt();
+    let (mut lo, mut hi) = (0.9 * w0, 1.1 * w0);
+    assert!(
+        det(lo).signum() != det(hi).signum(),
+        "no sign change around {w0}"
+    );
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if det(mid).signum() == det(lo).signum() {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    // One of the two floats around the root leaves a negligible pivot.
+    let mut hit = None;
+    for omega in [lo, hi] {
+        let mut fact = plan.factor(omega).unwrap();
+        if fact.used_dense_fallback() {
+            hit = Some((omega, fact.receptance(0, 0).unwrap()));
+        }
+    }
+    let (omega, got) = hit.expect("block LU pivot never negligible at the root");
+    eprintln!(
+        "dense fallback at {:.6} Hz (pinned–clamped estimate {:.1} Hz)",
+        omega / (2.0 * PI),
+        w0 / (2.0 * PI)
+    );
+    let want = plan.dense_receptance(omega, 0, 0).unwrap();
+    assert!(
+        (got - want).norm() <= 1e-12 * want.norm(),
+        "{got} vs {want}"
+    );
+    // Against the smooth value (ω(1 ± 1e-5): block and dense LU agree there to 4e-8): the
+    // fallback's answer is the right magnitude but only to ~10 % (measured 10.0 %): the dense
+    // LU itself jitters by ±20 % within a few ulp of the root (see the ignored test below),
+    // so 0.15 is what holds today, not what should.
+    for w in [omega * (1.0 - 1e-5), omega * (1.0 + 1e-5)] {
+        let mut fact = plan.factor(w).unwrap();
+        assert!(!fact.used_dense_fallback());
+        let smooth = fact.receptance(0, 0).unwrap();
+        let dense = plan.dense_receptance(w, 0, 0).unwrap();
+        assert!(
+            (smooth - dense).norm() <= 1e-6 * dense.norm(),
+            "{smooth} vs {dense}"
+        );
+        assert!(
+            (smooth - got).norm() <= 0.15 * smooth.norm(),
+            "{smooth} vs {got}"
+        );
+    }
+}
+
+/// Found while writing the test above: just off that root the block LU does not fall back
+/// (its pivot test is relative 1e-13) but its answer is wrong — relative to the dense LU,
+/// 3.5 at ω(1 + 1e-12), 0.2 at 1e-8, 3e-4 at 1e-7, 3e-6 at 1e-6, 2e-9 at 1e-4; and within
+/// ±100 ulp of the root the dense LU (the fallback) itself jitters by up to 20 %. A wrong
+/// number with exit 0 (issue 12); the fix belongs to the solver (pivot rule or formulation),
+/// so this test is ignored until it lands: `cargo test --release --test track_exact --
+/// --ignored`.
+#[test]
+#[ignore = "block LU inaccurate next to a near-singular pivot (solver work, issue 12)"]
+fn block_lu_next_to_a_near_singular_pivot() {
+    use sleeper_spacing::physics::beam::euler_segment;
+    let model = Model {
+        layout: Layout::new(50.0, 83),
+        ..Model::default()
+    };
+    let track = Track::from_model(&model);
+    let x_s1 = model.layout.sleeper_positions()[0];
+    let x_p = 0.5 * x_s1;
+    let plan = track.plan(&[x_p]).unwrap();
+    let ei = C64::new(model.rail.bending_stiffness(), 0.0);
+    let m = model.rail.mass_per_length_kg_per_m;
+    let det = |omega: f64| -> f64 {
+        let k1 = euler_segment(ei, m, x_p, omega);
+        let k2 = euler_segment(ei, m, x_s1 - x_p, omega);
+        let a = [
+            [k1[1][1], k1[1][2], k1[1][3]],
+            [k1[2][1], k1[2][2] + k2[0][0], k1[2][3] + k2[0][1]],
+            [k1[3][1], k1[3][2] + k2[1][0], k1[3][3] + k2[1][1]],
+        ];
+        (a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]))
+            .re
+    };
+    let w0 = (3.9266 / x_s1).powi(2) * (model.rail.bending_stiffness() / m).sqrt();
+    let (mut lo, mut hi) = (0.9 * w0, 1.1 * w0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if det(mid).signum() == det(lo).signum() {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    // The receptance is smooth here (no resonance of the whole track): 1e-5 away both
+    // solvers agree (4e-8); closer, each must stay within 1e-4 of that (the true change is
+    // ~3e-5 per 1e-5 relative change of ω, measured from 1e-5 to 1e-3).
+    let smooth = plan.dense_receptance(lo * (1.0 + 1e-5), 0, 0).unwrap();
+    for rel in [0.0, 1e-15, 1e-12, 1e-10, 1e-8, 1e-7, 1e-6] {
+        let w = lo * (1.0 + rel);
+        let mut fact = plan.factor(w).unwrap();
+        let block = fact.receptance(0, 0).unwrap();
+        let dense = plan.dense_receptance(w, 0, 0).unwrap();
+        for (what, v) in [("block", block), ("dense", dense)] {
+            assert!(
+                (v - smooth).norm() <= 1e-4 * smooth.norm(),
+                "ω(1 + {rel:e}): fallback {}, {what} {v} vs smooth {smooth}",
+                fact.used_dense_fallback()
+            );
+        }
+    }
+}
