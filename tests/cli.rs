@@ -602,3 +602,54 @@ fn optimise_says_which_envelope() {
     assert!(md.contains("Envelope: the study's [envelope]"), "{md}");
     assert!(err.contains("slow, fast"), "{err}");
 }
+
+/// Exit code 1 (`Error::Numerical`) through the binary: a Young's modulus of 1e308 passes
+/// validation (finite, > 0) but overflows the segment stiffness (EI/l³ = ∞), so the track
+/// solve is non-finite; the CLI names the failure and the frequency, writes nothing on
+/// stdout, and exits 1 (a run-time failure, not bad input).
+#[test]
+fn numerical_failure_exits_1() {
+    let study = tmp_file("overflow.toml", "[model.rail]\nyoungs_modulus_pa = 1e308\n");
+    let (code, out, err) = sleeper(&[
+        "receptance",
+        "--study",
+        study.to_str().unwrap(),
+        "--sleepers",
+        "83",
+        "--at",
+        "25.3",
+        "--fmin",
+        "500",
+        "--fmax",
+        "501",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(out.is_empty(), "{out}");
+    assert!(
+        err.contains("numerical failure") && err.contains("Hz"),
+        "{err}"
+    );
+    assert_eq!(err.lines().count(), 1, "{err}");
+}
+
+/// The mapping itself, in process: `Error::Numerical` (and `Io`) → exit 1, bad input → 2.
+#[test]
+fn error_kinds_map_to_exit_codes() {
+    use sleeper_spacing::cli::{CliError, EXIT_FAILURE, EXIT_INPUT};
+    use sleeper_spacing::error::{Error, InvalidInput};
+    let numerical = CliError::from(Error::Numerical {
+        what: "track solve",
+        frequency_hz: 1234.5,
+        detail: "singular".into(),
+    });
+    assert_eq!(numerical.code, EXIT_FAILURE);
+    assert_eq!(EXIT_FAILURE, 1);
+    assert!(
+        numerical.message.contains("1234.5"),
+        "{}",
+        numerical.message
+    );
+    let bad = CliError::from(Error::from(InvalidInput::new("x", "must be > 0", -1.0)));
+    assert_eq!(bad.code, EXIT_INPUT);
+    assert_eq!(EXIT_INPUT, 2);
+}

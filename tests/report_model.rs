@@ -103,3 +103,40 @@ car, linearised Hertz contact. The resolved study (every default filled in) is \
 `study.resolved.json`; all numbers are in `results.json` and `tables/`."
     );
 }
+
+/// Fig. 2's band follows the line types: the widest of their bands on the finest grid, and
+/// the title says which (it was 500–2000 Hz whatever the study).
+#[test]
+fn fig2_band_from_the_line_types() {
+    use sleeper_spacing::study::results::fig2_band;
+    let one = parse_study("[envelope]\nband_hz = [100, 400]\ndf_hz = 2\n")
+        .unwrap()
+        .resolve("t")
+        .unwrap();
+    let (band, df, src) = fig2_band(&one);
+    assert_eq!(band.map(f64::to_bits), [100f64, 400.0].map(f64::to_bits));
+    assert_eq!(df.to_bits(), 2f64.to_bits());
+    assert_eq!(src, "band of line type 'all'");
+    let two = parse_study(
+        "[[line_types]]\nname = \"low\"\n[line_types.envelope]\nband_hz = [50, 1000]\n\
+[[line_types]]\nname = \"high\"\n[line_types.envelope]\nband_hz = [300, 3000]\ndf_hz = 0.5\n",
+    )
+    .unwrap()
+    .resolve("t")
+    .unwrap();
+    let (band, df, src) = fig2_band(&two);
+    assert_eq!(band.map(f64::to_bits), [50f64, 3000.0].map(f64::to_bits));
+    assert_eq!(df.to_bits(), 0.5f64.to_bits());
+    assert!(src.contains("'low'") && src.contains("'high'"), "{src}");
+    // The figure's title carries it.
+    let r = StudyResults {
+        study: two,
+        lines: Vec::new(),
+        psd_curves: Vec::new(),
+        paper_pair: Vec::new(),
+    };
+    let files = render(&r).unwrap();
+    let svg =
+        String::from_utf8(files[std::path::Path::new("figures/fig2_psd.svg")].clone()).unwrap();
+    assert!(svg.contains("50–3000 Hz"), "{svg}");
+}
