@@ -188,14 +188,14 @@ fn position_envelope_worst_is_the_brute_force_max() {
         .evaluate(&model)
         .unwrap();
     assert!(close(r.value, overall), "{} vs {overall}", r.value);
-    for p in 0..4 {
-        assert!(close(r.per_position[p].value, brute[p]), "position {p}");
-        for l in 0..2 {
-            for si in 0..2 {
-                assert!(
-                    close(r.grid[p][l][si], cells[p][l][si]),
-                    "cell {p} {l} {si}"
-                );
+    assert_eq!((r.per_position.len(), r.grid.len()), (4, 4));
+    for (p, (got, want)) in r.per_position.iter().zip(&brute).enumerate() {
+        assert!(close(got.value, *want), "position {p}");
+    }
+    for (p, (got, want)) in r.grid.iter().zip(&cells).enumerate() {
+        for (l, (got, want)) in got.iter().zip(want).enumerate() {
+            for (si, (got, want)) in got.iter().zip(want).enumerate() {
+                assert!(close(*got, *want), "cell {p} {l} {si}");
             }
         }
     }
