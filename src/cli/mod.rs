@@ -751,7 +751,7 @@ pub struct EnvelopeBase {
     pub envelope: crate::design::objective::Envelope,
     pub counts: Vec<usize>,
     /// Which envelope: "envelope of line type 'urban' (studies/line-types.toml)" or
-    /// "the study's [envelope]".
+    /// "the study's `[envelope]`".
     pub source: String,
     /// A note for stderr when the study has line types and none was chosen.
     pub note: Option<String>,
@@ -875,7 +875,7 @@ pub struct DecayCheck {
 pub struct OptimiseReport {
     pub envelope: crate::design::objective::Envelope,
     /// Which envelope the flags were applied over: "envelope of line type 'urban' (FILE)" or
-    /// "the study's [envelope]".
+    /// "the study's `[envelope]`".
     pub envelope_source: String,
     pub sweep: crate::design::search::Sweep,
     pub valleys: Vec<usize>,
