@@ -39,6 +39,7 @@ pub mod report;
 pub mod search;
 pub mod spectra;
 pub mod study;
+pub mod timedomain;
 pub mod track;
 pub mod vehicle;
 
