@@ -69,6 +69,10 @@ pub enum Command {
     Run(RunArgs),
     /// Combine shard folders of `sleeper run --shard` into exactly what one run gives.
     Merge(MergeArgs),
+    /// Time-domain moving train (Zhai's method, Hertz contact) → CSV on stdout:
+    /// frequency_hz,psd_m2_per_hz,fd_psd_m2_per_hz; --out DIR for time histories and lines.
+    #[command(allow_negative_numbers = true)]
+    Simulate(crate::simulate_cli::SimulateArgs),
 }
 
 #[derive(Args, Debug)]
@@ -378,6 +382,7 @@ pub fn execute(cli: &Cli) -> Result<Vec<u8>, CliError> {
         Command::Optimise(a) => optimise_cmd(a),
         Command::Run(a) => run_cmd(a),
         Command::Merge(a) => merge_cmd(a),
+        Command::Simulate(a) => crate::simulate_cli::simulate(a),
     }
 }
 

@@ -37,6 +37,7 @@ pub mod periodic;
 pub mod plot;
 pub mod report;
 pub mod search;
+pub mod simulate_cli;
 pub mod spectra;
 pub mod study;
 pub mod timedomain;

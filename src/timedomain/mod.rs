@@ -259,6 +259,8 @@ pub struct Histories {
     pub loss_steps: Vec<usize>,
     /// Total mechanical energy, J, if recorded.
     pub energy: Vec<f64>,
+    /// Kinetic energy, J, if recorded.
+    pub kinetic: Vec<f64>,
 }
 
 /// The integrated system: rail modes, sleepers, bodies, moving points.
@@ -538,13 +540,15 @@ impl<'a> System<'a> {
         std::mem::swap(&mut self.za, &mut self.za_prev);
     }
 
-    /// Total mechanical energy, J (after [`System::accelerate`] at the same state).
-    fn energy(&self) -> f64 {
+    /// Total mechanical energy and kinetic energy, J (after [`System::accelerate`] at the
+    /// same state).
+    fn energy(&self) -> (f64, f64) {
         let rail = self.rail;
         let mut e = 0.0;
+        let mut kin = 0.0;
         for k in 0..rail.modes {
-            e += 0.5 * self.qd[k] * self.qd[k] + 0.5 * rail.omega2[k] * self.q[k] * self.q[k]
-                - self.grav_q[k] * self.q[k];
+            kin += 0.5 * self.qd[k] * self.qd[k];
+            e += 0.5 * rail.omega2[k] * self.q[k] * self.q[k] - self.grav_q[k] * self.q[k];
         }
         if let Some(sup) = rail.support {
             let mut w = vec![0.0; rail.sleeper_count()];
@@ -556,8 +560,8 @@ impl<'a> System<'a> {
             }
             if let Some(l) = sup.layer {
                 for i in 0..self.zs.len() {
+                    kin += 0.5 * l.mass_kg * self.zsd[i] * self.zsd[i];
                     e += 0.5 * l.stiffness_n_per_m * self.zs[i] * self.zs[i]
-                        + 0.5 * l.mass_kg * self.zsd[i] * self.zsd[i]
                         + self.sleeper_weight * self.zs[i];
                 }
             }
@@ -572,7 +576,8 @@ impl<'a> System<'a> {
                 bodies, contact, ..
             } => {
                 for i in 0..NDOF {
-                    e += 0.5 * bodies.m[i] * self.zd[i] * self.zd[i] - bodies.gravity[i] * self.z[i];
+                    kin += 0.5 * bodies.m[i] * self.zd[i] * self.zd[i];
+                    e -= bodies.gravity[i] * self.z[i];
                     for l in 0..NDOF {
                         e += 0.5 * self.z[i] * bodies.k[(i, l)] * self.z[l];
                     }
@@ -582,7 +587,7 @@ impl<'a> System<'a> {
                 }
             }
         }
-        e
+        (e + kin, kin)
     }
 
     /// Integrate `steps` steps of `dt` from the current state, recording every step.
@@ -596,6 +601,7 @@ impl<'a> System<'a> {
             under: vec![Vec::with_capacity(steps + 1); np],
             loss_steps: vec![0; np],
             energy: Vec::new(),
+            kinetic: Vec::new(),
         };
         self.accelerate(0.0);
         for n in 0..=steps {
@@ -626,7 +632,9 @@ impl<'a> System<'a> {
                 }
             }
             if record_energy {
-                h.energy.push(self.energy());
+                let (e, k) = self.energy();
+                h.energy.push(e);
+                h.kinetic.push(k);
             }
         }
         Ok(h)

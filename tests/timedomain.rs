@@ -1,0 +1,453 @@
+//! Time-domain model (issue 13, MODEL.md §8) against closed forms and against the frequency
+//! model where they must agree. Each test prints what it measured (`--nocapture`).
+
+use sleeper_spacing::coupled::Coupled;
+use sleeper_spacing::model::{LoadCase, Model};
+use sleeper_spacing::timedomain::irregularity::Profile;
+use sleeper_spacing::timedomain::rail::{ModalRail, SupportDynamics};
+use sleeper_spacing::timedomain::welch::{band_mean, third_octave_centres, Welch};
+use sleeper_spacing::timedomain::{
+    moving_forces, stability_limit, Config, ContactLaw, Plan, RunResult, Setting, Start,
+};
+use sleeper_spacing::track::{Factored, Track};
+use std::f64::consts::PI;
+
+/// Frýba (Vibration of Solids and Structures under Moving Loads, 1972/1999, §1.1): a constant
+/// force `P` entering a simply supported undamped beam at rest at `t = 0` with speed `c`;
+/// with `ω = πc/L`, `ω_j = j²ω₁`, `α = ω/ω₁ = c/(2f₁L)`:
+/// `w(x,t) = −(2PL³/(π⁴EI)) Σ_j sin(jπx/L)/(j²(j² − α²))·[sin(jωt) − (α/j) sin(ω_j t)]`
+/// (downward force, upward `w`). Summed here independently of the crate, 400 terms.
+fn fryba(x: f64, t: f64, p: f64, l: f64, ei: f64, m: f64, c: f64) -> f64 {
+    let w1 = (PI / l).powi(2) * (ei / m).sqrt();
+    let om = PI * c / l;
+    let alpha = om / w1;
+    let v0 = 2.0 * p * l.powi(3) / (PI.powi(4) * ei);
+    let mut s = 0.0;
+    for j in 1..=400 {
+        let jf = j as f64;
+        let wj = jf * jf * w1;
+        s += (jf * PI * x / l).sin() / (jf * jf * (jf * jf - alpha * alpha))
+            * ((jf * om * t).sin() - alpha / jf * (wj * t).sin());
+    }
+    -v0 * s
+}
+
+/// A moving constant force on the bare simply supported rail: the mid-span deflection
+/// history within 1e-3 (of its peak) of Frýba's closed form, and the dynamic amplification
+/// (peak / static `PL³/48EI` while the force is on the beam) at α = 0.1 and 0.5, ≈ 1.10 and
+/// ≈ 1.71 (Frýba's Fig. 1.3; the closed form here gives 1.0965 and 1.7054).
+/// 40 modes: the truncated tail is `Σ_{j>40} 1/j⁴ ≈ 5e-6` of the static sum; Zhai's phase
+/// error in mode 1 is `O((ω₁Δt)²) ≈ 1e-6`.
+#[test]
+fn fryba_moving_force() {
+    let (l, ei, m, p) = (10.0, 4.967_852_25e6, 60.64, 1e5);
+    let rail = ModalRail::new(l, ei, m, 40, vec![], None).unwrap();
+    let f1 = PI / (2.0 * l * l) * (ei / m).sqrt();
+    for (alpha, daf_ref) in [(0.1, 1.10), (0.5, 1.71)] {
+        let c = alpha * 2.0 * f1 * l;
+        let t_end = l / c;
+        let (limit, _) = stability_limit(&rail, None);
+        let steps = (t_end / (0.8 * limit)).ceil() as usize;
+        let dt = t_end / steps as f64;
+        let h = moving_forces(&rail, &[-p], &[0.0], c, dt, steps, l / 2.0, Start::Rest).unwrap();
+        let mut err: f64 = 0.0;
+        let mut peak_cf: f64 = 0.0;
+        let mut peak_td: f64 = 0.0;
+        for (n, &w) in h.rail.iter().enumerate() {
+            let t = n as f64 * dt;
+            let cf = fryba(l / 2.0, t, p, l, ei, m, c);
+            err = err.max((w - cf).abs());
+            peak_cf = peak_cf.max(-cf);
+            peak_td = peak_td.max(-w);
+        }
+        let w_static = p * l.powi(3) / (48.0 * ei);
+        let rel = err / peak_cf;
+        let (daf_td, daf_cf) = (peak_td / w_static, peak_cf / w_static);
+        println!(
+            "Frýba α={alpha}: max error {rel:.2e} of peak; DAF time domain {daf_td:.4}, closed form {daf_cf:.4}"
+        );
+        assert!(rel < 1e-3, "α={alpha}: {rel}");
+        assert!((daf_td / daf_cf - 1.0).abs() < 1e-3);
+        assert!((daf_td - daf_ref).abs() < 0.01, "α={alpha}: DAF {daf_td}");
+    }
+}
+
+/// A short supported track for the cheap checks: `n` sleepers at 0.6 m.
+fn short_model(n: usize) -> Model {
+    let mut m = Model::default();
+    m.layout.sleepers = n;
+    m.layout.length_m = 0.6 * n as f64;
+    m
+}
+
+/// A constant force moving slowly (5 m/s, V/a = 8.3 Hz, far below the track resonance and
+/// the critical speed) over the discretely supported rail: the deflection under it swings
+/// between the static receptance over a sleeper and at mid-span, which the frequency model
+/// gives independently (exact dynamic stiffness at ω = 0, `track.rs`). 6N modes (truncation
+/// of the static point deflection `≈ PL³/(3π⁴EI M³)`, 1e-4 of it).
+#[test]
+fn slow_force_swings_between_static_receptances() {
+    let model = short_model(20);
+    let l = model.layout.length_m;
+    let rail = ModalRail::from_model(&model, 120).unwrap();
+    let p = 1e5;
+    let v = 5.0;
+    let x_start = 5.1; // over sleeper 9 ((8.5)·0.6)
+    let dur = 0.36; // to 6.9 m
+    let (limit, _) = stability_limit(&rail, None);
+    let steps = (dur / (0.8 * limit)).ceil() as usize;
+    let dt = dur / steps as f64;
+    let h = moving_forces(&rail, &[-p], &[x_start], v, dt, steps, l / 2.0, Start::Static).unwrap();
+    let track = Track::from_model(&model);
+    let exact = |x: f64| {
+        let plan = track.plan(&[x]).unwrap();
+        let mut f = Factored::empty(&plan);
+        f.refactor(0.0).unwrap();
+        f.receptance(0, 0).unwrap().re
+    };
+    let at = |x: f64| {
+        let n = ((x - x_start) / (v * dt)).round() as usize;
+        h.under[0][n]
+    };
+    let (x_s, x_m) = (6.3, 6.0);
+    let (td_s, td_m) = (at(x_s), at(x_m));
+    let (fd_s, fd_m) = (-p * exact(x_s), -p * exact(x_m));
+    let swing_td = td_m - td_s;
+    let swing_fd = fd_m - fd_s;
+    println!(
+        "slow force: over sleeper {td_s:.5e} vs static {fd_s:.5e} ({:.2e}); mid-span {td_m:.5e} vs {fd_m:.5e} ({:.2e}); swing {swing_td:.4e} vs {swing_fd:.4e} ({:.2e})",
+        td_s / fd_s - 1.0,
+        td_m / fd_m - 1.0,
+        swing_td / swing_fd - 1.0
+    );
+    assert!((td_s / fd_s - 1.0).abs() < 2e-3);
+    assert!((td_m / fd_m - 1.0).abs() < 2e-3);
+    assert!((swing_td / swing_fd - 1.0).abs() < 0.05);
+    // the swing repeats at V/a: the next sleeper and mid-span give the same values
+    assert!((at(6.9) / td_s - 1.0).abs() < 2e-3);
+    assert!((at(6.6) / td_m - 1.0).abs() < 2e-3);
+}
+
+/// Undamped, smooth rail, car standing, dropped from rest onto the rail (Hertz contact):
+/// the total energy (kinetic + strain + Hertz + gravity) stays constant over 1 s.
+/// Zhai's method with ψ = φ = ½ is not symplectic, but its undamped step map has spectral
+/// radius exactly 1 below the limit (no numerical dissipation or growth), so the energy
+/// error is a bounded oscillation of relative size `O((ωΔt)²)` in the excited modes, not a
+/// drift. Bound: 1 % of the energy exchanged (the peak kinetic energy); measured below.
+#[test]
+fn energy_is_conserved_undamped() {
+    let mut model = short_model(50);
+    model.support.pad_damping_n_s_per_m = 0.0;
+    model.vehicle.primary_damping_n_s_per_m = 0.0;
+    model.vehicle.secondary_damping_n_s_per_m = 0.0;
+    let cfg = Config {
+        setting: Setting::Fixed,
+        irregularity: false,
+        start: Start::Rest,
+        record_energy: true,
+        duration_s: 1.0,
+        segment_s: 0.05,
+        modes: Some(100),
+        ..Config::default()
+    };
+    let plan = Plan::new(&model, &cfg).unwrap();
+    let h = plan.simulate(0).unwrap();
+    let e0 = h.energy[0];
+    let drift = h.energy.iter().fold(0.0_f64, |a, e| a.max((e - e0).abs()));
+    let scale = h.kinetic.iter().fold(0.0_f64, |a, &k| a.max(k));
+    let end = h.energy[h.energy.len() - 1] - e0;
+    let loss: usize = h.loss_steps.iter().sum();
+    println!(
+        "energy: max |E − E0| = {drift:.3e} J, at 1 s {end:.3e} J, peak kinetic {scale:.3e} J → {:.2e}; loss-of-contact steps {loss}",
+        drift / scale
+    );
+    assert!(drift / scale < 1e-2);
+}
+
+/// Band means of two curves (each on its own bins), dB differences per one-third-octave band.
+fn band_db(
+    (fa, a): (&[f64], &[f64]),
+    (fb, b): (&[f64], &[f64]),
+    lo: f64,
+    hi: f64,
+) -> Vec<(f64, f64, usize)> {
+    third_octave_centres(lo, hi)
+        .into_iter()
+        .filter_map(|c| {
+            let (ma, n) = band_mean(fa, a, c)?;
+            let (mb, _) = band_mean(fb, b, c)?;
+            Some((c, 10.0 * (ma / mb).log10(), n))
+        })
+        .collect()
+}
+
+/// Band mean of the Welch estimate against the frequency model's band mean on a 0.1 Hz grid
+/// (finer than the wheel-phase comb `V/(x₁ − x₄)` ≈ 0.9 Hz, which the Welch bins average
+/// over): (dB, Welch bins in the band).
+fn fd_vs_td(coupled: &Coupled, model: &Model, speed: f64, res: &RunResult, c: f64) -> (f64, usize) {
+    let (lo, hi) = (c * 10f64.powf(-0.05), c * 10f64.powf(0.05));
+    let n = ((hi - lo) / 0.1).floor() as usize;
+    let grid: Vec<f64> = (0..n).map(|i| lo + (i as f64 + 0.5) * 0.1).collect();
+    let g = coupled.psd_curve(model, &grid, speed, 0, 0).unwrap();
+    let fd = g.iter().sum::<f64>() / g.len() as f64;
+    let (td, bins) = band_mean(&res.frequencies_hz, &res.rail_psd, c).unwrap();
+    (10.0 * (td / fd).log10(), bins)
+}
+
+/// `fixed` + `linear`: exactly the frequency model's setting. The Welch PSD of the rail
+/// displacement at the observation point equals `Coupled::psd_curve` (exact track) in the
+/// one-third-octave band means 500–2000 Hz within ±1 dB. 4 realisations × 1 s (0.1 s lead-in),
+/// segments of 4096 steps (≈ 0.09 s, 11 Hz bins), 19 segments each: 76 segments; a band of
+/// `B` bins then has a statistical error ≈ 1/√(76·B) (≈ 3.5 % ≈ 0.15 dB at the 500 Hz band's
+/// 11 bins, less above), the rest of the ±1 dB is for the modal truncation (3N modes) and the
+/// Hann smoothing of the pinned–pinned peak.
+#[test]
+fn fixed_linear_matches_frequency_domain() {
+    let model = Model::default();
+    let speed = 60.0 / 3.6;
+    let cfg = Config {
+        setting: Setting::Fixed,
+        contact: ContactLaw::Linear,
+        speed_m_per_s: speed,
+        realisations: 4,
+        ..Config::default()
+    };
+    let plan = Plan::new(&model, &cfg).unwrap();
+    let res = plan.run(&|| {}).unwrap();
+    let load = LoadCase::new("AW0", 0.0);
+    let coupled =
+        Coupled::new(&model, model.vehicle_x(), &[model.observation_x()], &[load]).unwrap();
+    let bands: Vec<(f64, f64, usize)> = third_octave_centres(500.0, 2000.0)
+        .into_iter()
+        .map(|c| (c, fd_vs_td(&coupled, &model, speed, &res, c)))
+        .map(|(c, (db, n))| (c, db, n))
+        .collect();
+    println!(
+        "fixed+linear: {} segments, bands (Hz, dB, bins): {bands:.2?}",
+        res.segments
+    );
+    assert!(bands.len() >= 6);
+    for (c, db, _) in &bands {
+        assert!(db.abs() < 1.0, "{c} Hz: {db} dB");
+    }
+}
+
+/// The irregularity realisation's sample PSD (Welch over the profile, in space) equals the
+/// spectrum's `S_n` in one-third-octave bands inside the realised wavenumber range, within
+/// ±0.5 dB (the random-phase method has deterministic amplitudes, so band means scatter less
+/// than a Gaussian process: 1/√(segments·bins) ≈ 2 % here).
+#[test]
+fn irregularity_realisation_has_the_spectrum() {
+    let s = sleeper_spacing::spectra::Spectrum::default();
+    let (n_lo, n_hi) = (2.0, 80.0);
+    let prof = Profile::realise(&s, n_lo, n_hi, 0.0, 200.0, 7, 0).unwrap();
+    let mut w = Welch::new(4096, 1.0 / prof.h);
+    w.add(&prof.values);
+    let psd = w.psd();
+    let freqs: Vec<f64> = (0..psd.len()).map(|k| w.frequency(k)).collect();
+    let target: Vec<f64> = freqs.iter().map(|&n| s.spatial_psd(n)).collect();
+    let bands = band_db((&freqs, &psd), (&freqs, &target), 4.0, 40.0);
+    println!("irregularity: {} segments, bands (c/m, dB, bins): {bands:.2?}", w.count);
+    assert!(bands.len() >= 9);
+    for (c, db, _) in &bands {
+        assert!(db.abs() < 0.5, "{c} cycle/m: {db} dB");
+    }
+    // interpolation between grid points agrees with the grid (cubic, h = 1/(16 n_hi))
+    let mid = prof.at(prof.s0 + 100.5 * prof.h);
+    let lin = 0.5 * (prof.values[100] + prof.values[101]);
+    assert!((mid - lin).abs() < 0.2 * prof.values.iter().fold(0.0_f64, |a, v| a.max(v.abs())));
+}
+
+/// A small moving-car case for the convergence and reproducibility checks: 50 sleepers at
+/// 0.6 m on 30 m, 60 km/h, Hertz contact, 0.3 s (0.05 s lead-in).
+fn small_moving(modes: usize, dt: Option<f64>, realisations: usize) -> (Plan, RunResult) {
+    let model = short_model(50);
+    let cfg = Config {
+        speed_m_per_s: 60.0 / 3.6,
+        duration_s: 0.3,
+        lead_in_s: 0.05,
+        segment_s: 0.03,
+        modes: Some(modes),
+        dt_s: dt,
+        realisations,
+        ..Config::default()
+    };
+    let plan = Plan::new(&model, &cfg).unwrap();
+    let res = plan.run(&|| {}).unwrap();
+    (plan, res)
+}
+
+/// Step and mode convergence, moving car and Hertz contact: the rail PSD band means and the
+/// V/a and 2V/a contact-force lines settle as the modes grow (3N, 5N, 7N, at one common step
+/// so that only the modes change) and as the default step (3N) halves. The (2h+1)N rule
+/// flags the 2V/a line at 3N modes as unconverged, and it is: 3N gives a fraction of it.
+#[test]
+fn step_and_mode_convergence() {
+    let n = 50;
+    let (p7, r7) = small_moving(7 * n, None, 1);
+    let (_, r3) = small_moving(3 * n, Some(p7.dt), 1);
+    let (_, r5) = small_moving(5 * n, Some(p7.dt), 1);
+    let (p3d, r3d) = small_moving(3 * n, None, 1);
+    let (_, r3h) = small_moving(3 * n, Some(p3d.dt / 2.0), 1);
+    let line = |r: &RunResult, h: usize| r.lines[h - 1].amplitude_n;
+    println!(
+        "common dt {:.3e} s: V/a line 3N {:.3} 5N {:.3} 7N {:.3} N; 2V/a 3N {:.3} 5N {:.3} 7N {:.3} N",
+        p7.dt,
+        line(&r3, 1),
+        line(&r5, 1),
+        line(&r7, 1),
+        line(&r3, 2),
+        line(&r5, 2),
+        line(&r7, 2),
+    );
+    println!(
+        "3N default dt {:.3e} s vs dt/2: V/a {:.3} vs {:.3} N, 2V/a {:.3} vs {:.3} N",
+        p3d.dt,
+        line(&r3d, 1),
+        line(&r3h, 1),
+        line(&r3d, 2),
+        line(&r3h, 2)
+    );
+    let psd = |r: &RunResult| (r.frequencies_hz.clone(), r.rail_psd.clone());
+    let (f3, g3) = psd(&r3);
+    let (f5, g5) = psd(&r5);
+    let (f7, g7) = psd(&r7);
+    let (fd, gd) = psd(&r3d);
+    let (fh, gh) = psd(&r3h);
+    let b37 = band_db((&f3, &g3), (&f7, &g7), 500.0, 2000.0);
+    let b57 = band_db((&f5, &g5), (&f7, &g7), 500.0, 2000.0);
+    let bdt = band_db((&fd, &gd), (&fh, &gh), 500.0, 2000.0);
+    println!("rail PSD bands (Hz, dB, bins): 3N vs 7N {b37:.2?}; 5N vs 7N {b57:.2?}; 3N dt vs dt/2 {bdt:.2?}");
+    assert!(r3.lines[0].converged && !r3.lines[1].converged);
+    assert!(r5.lines[1].converged && !r5.lines[2].converged);
+    for (c, db, _) in b57.iter().chain(&b37).chain(&bdt) {
+        assert!(db.abs() < 0.5, "{c} Hz: {db} dB");
+    }
+    // V/a converged at 3N, 2V/a from 5N on; 3N misses most of 2V/a (flagged above)
+    assert!((line(&r3, 1) / line(&r7, 1) - 1.0).abs() < 0.01);
+    assert!((line(&r5, 1) / line(&r7, 1) - 1.0).abs() < 0.01);
+    assert!((line(&r5, 2) / line(&r7, 2) - 1.0).abs() < 0.02);
+    assert!(line(&r3, 2) < 0.5 * line(&r7, 2));
+    assert!((line(&r3d, 1) / line(&r3h, 1) - 1.0).abs() < 0.01);
+    assert!((line(&r3d, 2) / line(&r3h, 2) - 1.0).abs() < 0.05);
+}
+
+/// Reproducible by seed on 1 and 2 threads: identical bits.
+#[test]
+fn reproducible_on_one_and_two_threads() {
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let model = short_model(50);
+                let cfg = Config {
+                    duration_s: 0.12,
+                    lead_in_s: 0.02,
+                    segment_s: 0.03,
+                    realisations: 3,
+                    seed: 42,
+                    ..Config::default()
+                };
+                Plan::new(&model, &cfg).unwrap().run(&|| {}).unwrap()
+            })
+    };
+    let (a, b) = (run(1), run(2));
+    let bits = |r: &RunResult| -> Vec<u64> {
+        r.rail_psd
+            .iter()
+            .chain(r.lines.iter().map(|l| &l.amplitude_n))
+            .chain(r.contact_psd.iter().flatten())
+            .map(|v| v.to_bits())
+            .collect()
+    };
+    assert_eq!(bits(&a), bits(&b));
+}
+
+/// A loss factor has no time-domain form: refused, naming the field.
+#[test]
+fn loss_factors_are_refused() {
+    let mut m = Model::default();
+    m.rail.loss_factor = 0.02;
+    let e = Plan::new(&m, &Config::default()).unwrap_err().to_string();
+    assert!(e.contains("rail.loss_factor"), "{e}");
+    let mut m = Model::default();
+    m.support.layer = Some(sleeper_spacing::model::SupportLayer {
+        sleeper_mass_kg: 140.0,
+        stiffness_n_per_m: 1e8,
+        damping_n_s_per_m: 8e4,
+        pad_loss_factor: None,
+        loss_factor: Some(1.0),
+    });
+    let e = SupportDynamics::from_model(&m).unwrap_err().to_string();
+    assert!(e.contains("support.layer.loss_factor"), "{e}");
+}
+
+fn sleeper(args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_sleeper"))
+        .args(args)
+        .output()
+        .expect("run sleeper");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Bad input through the binary: exit 2, one line naming the flag, nothing on stdout,
+/// nothing written in `--out`.
+#[test]
+fn simulate_bad_input() {
+    let dir = std::env::temp_dir().join(format!("sleeper-td-bad-{}", std::process::id()));
+    let d = dir.to_string_lossy().into_owned();
+    let base = ["simulate", "--sleepers", "50", "--rail-length", "30", "--speed", "60", "--load", "AW0"];
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["--dt", "1e-3"], "--dt"),
+        (vec!["--duration", "0.05"], "--duration"),
+        (vec!["--realisations", "0"], "--realisations"),
+        (vec!["--duration", "3"], "--rail-length"),
+        (vec!["--modes", "0"], "--modes"),
+        (vec!["--modes", "100000"], "--modes"),
+        (vec!["--duration", "1e9"], "--duration"),
+        (vec!["--load", "AW9"], "--load"),
+    ];
+    for (extra, flag) in cases {
+        let mut args: Vec<&str> = base.to_vec();
+        args.extend(extra.iter());
+        args.extend(["--out", d.as_str()]);
+        let (code, out, err) = sleeper(&args);
+        assert_eq!(code, 2, "{extra:?}: {err}");
+        assert!(out.is_empty(), "{extra:?}: {out}");
+        assert!(err.contains(flag), "{extra:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(!dir.exists(), "{extra:?} wrote {d}");
+    }
+}
+
+/// The CLI contract: stdout header and the `--out` files with their headers.
+#[test]
+fn simulate_csv_contract() {
+    let dir = std::env::temp_dir().join(format!("sleeper-td-ok-{}", std::process::id()));
+    let d = dir.to_string_lossy().into_owned();
+    let (code, out, err) = sleeper(&[
+        "simulate", "--sleepers", "50", "--rail-length", "30", "--speed", "60", "--load", "AW0",
+        "--duration", "0.25", "--out", &d,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let mut lines = out.lines();
+    assert_eq!(lines.next(), Some("frequency_hz,psd_m2_per_hz,fd_psd_m2_per_hz"));
+    assert!(lines.count() > 10);
+    let time = std::fs::read_to_string(dir.join("time.csv")).unwrap();
+    assert!(time.starts_with(
+        "time_s,rail_m,contact_n_1,wheel_m_1,contact_n_2,wheel_m_2,contact_n_3,wheel_m_3,contact_n_4,wheel_m_4\n"
+    ));
+    let lines = std::fs::read_to_string(dir.join("lines.csv")).unwrap();
+    assert!(lines.starts_with("harmonic,frequency_hz,amplitude_n,converged\n"));
+    assert_eq!(lines.lines().count(), 4);
+    assert!(std::fs::read_to_string(dir.join("contact_psd.csv"))
+        .unwrap()
+        .starts_with("frequency_hz,"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
