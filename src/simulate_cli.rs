@@ -207,9 +207,7 @@ fn frequency_domain(
     let grid: Vec<f64> = res
         .frequencies_hz
         .iter()
-        .flat_map(|&f| {
-            (0..sub).map(move |s| f - 0.5 * bin + (s as f64 + 0.5) * bin / sub as f64)
-        })
+        .flat_map(|&f| (0..sub).map(move |s| f - 0.5 * bin + (s as f64 + 0.5) * bin / sub as f64))
         .collect();
     let mut mean = vec![0.0; res.frequencies_hz.len()];
     for p in 0..positions {

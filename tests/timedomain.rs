@@ -97,7 +97,17 @@ fn slow_force_swings_between_static_receptances() {
     let (limit, _) = stability_limit(&rail, None);
     let steps = (dur / (0.8 * limit)).ceil() as usize;
     let dt = dur / steps as f64;
-    let h = moving_forces(&rail, &[-p], &[x_start], v, dt, steps, l / 2.0, Start::Static).unwrap();
+    let h = moving_forces(
+        &rail,
+        &[-p],
+        &[x_start],
+        v,
+        dt,
+        steps,
+        l / 2.0,
+        Start::Static,
+    )
+    .unwrap();
     let track = Track::from_model(&model);
     let exact = |x: f64| {
         let plan = track.plan(&[x]).unwrap();
@@ -247,7 +257,10 @@ fn irregularity_realisation_has_the_spectrum() {
     let freqs: Vec<f64> = (0..psd.len()).map(|k| w.frequency(k)).collect();
     let target: Vec<f64> = freqs.iter().map(|&n| s.spatial_psd(n)).collect();
     let bands = band_db((&freqs, &psd), (&freqs, &target), 4.0, 40.0);
-    println!("irregularity: {} segments, bands (c/m, dB, bins): {bands:.2?}", w.count);
+    println!(
+        "irregularity: {} segments, bands (c/m, dB, bins): {bands:.2?}",
+        w.count
+    );
     assert!(bands.len() >= 9);
     for (c, db, _) in &bands {
         assert!(db.abs() < 0.5, "{c} cycle/m: {db} dB");
@@ -402,7 +415,17 @@ fn sleeper(args: &[&str]) -> (i32, String, String) {
 fn simulate_bad_input() {
     let dir = std::env::temp_dir().join(format!("sleeper-td-bad-{}", std::process::id()));
     let d = dir.to_string_lossy().into_owned();
-    let base = ["simulate", "--sleepers", "50", "--rail-length", "30", "--speed", "60", "--load", "AW0"];
+    let base = [
+        "simulate",
+        "--sleepers",
+        "50",
+        "--rail-length",
+        "30",
+        "--speed",
+        "60",
+        "--load",
+        "AW0",
+    ];
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["--dt", "1e-3"], "--dt"),
         (vec!["--duration", "0.05"], "--duration"),
@@ -432,12 +455,26 @@ fn simulate_csv_contract() {
     let dir = std::env::temp_dir().join(format!("sleeper-td-ok-{}", std::process::id()));
     let d = dir.to_string_lossy().into_owned();
     let (code, out, err) = sleeper(&[
-        "simulate", "--sleepers", "50", "--rail-length", "30", "--speed", "60", "--load", "AW0",
-        "--duration", "0.25", "--out", &d,
+        "simulate",
+        "--sleepers",
+        "50",
+        "--rail-length",
+        "30",
+        "--speed",
+        "60",
+        "--load",
+        "AW0",
+        "--duration",
+        "0.25",
+        "--out",
+        &d,
     ]);
     assert_eq!(code, 0, "{err}");
     let mut lines = out.lines();
-    assert_eq!(lines.next(), Some("frequency_hz,psd_m2_per_hz,fd_psd_m2_per_hz"));
+    assert_eq!(
+        lines.next(),
+        Some("frequency_hz,psd_m2_per_hz,fd_psd_m2_per_hz")
+    );
     assert!(lines.count() > 10);
     let time = std::fs::read_to_string(dir.join("time.csv")).unwrap();
     assert!(time.starts_with(

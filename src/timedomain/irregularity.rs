@@ -71,7 +71,7 @@ impl Profile {
         // 2 points margin on each side for the interpolation stencil
         let span = s_max - s_min + 4.0 * h;
         let need = (span / h).ceil() as usize + 4;
-        if !(need <= MAX_PROFILE_POINTS) {
+        if need > MAX_PROFILE_POINTS {
             return Err(InvalidInput::new(
                 "--duration",
                 format!(

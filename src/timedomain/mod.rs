@@ -525,7 +525,14 @@ impl<'a> System<'a> {
     }
 
     fn step(&mut self, dt: f64, first: bool) {
-        integrate::predict(&mut self.q, &mut self.qd, &self.qa, &self.qa_prev, dt, first);
+        integrate::predict(
+            &mut self.q,
+            &mut self.qd,
+            &self.qa,
+            &self.qa_prev,
+            dt,
+            first,
+        );
         integrate::predict(
             &mut self.zs,
             &mut self.zsd,
@@ -534,7 +541,14 @@ impl<'a> System<'a> {
             dt,
             first,
         );
-        integrate::predict(&mut self.z, &mut self.zd, &self.za, &self.za_prev, dt, first);
+        integrate::predict(
+            &mut self.z,
+            &mut self.zd,
+            &self.za,
+            &self.za_prev,
+            dt,
+            first,
+        );
         std::mem::swap(&mut self.qa, &mut self.qa_prev);
         std::mem::swap(&mut self.zsa, &mut self.zsa_prev);
         std::mem::swap(&mut self.za, &mut self.za_prev);
@@ -814,8 +828,7 @@ impl Plan {
         if !(v.is_finite() && v > 0.0) {
             return Err(InvalidInput::new("--speed", "must be finite and > 0", v * 3.6).into());
         }
-        if !(c.duration_s.is_finite() && c.duration_s > 0.0 && c.duration_s <= MAX_DURATION_S)
-        {
+        if !(c.duration_s.is_finite() && c.duration_s > 0.0 && c.duration_s <= MAX_DURATION_S) {
             return Err(InvalidInput::new(
                 "--duration",
                 format!("must be in (0, {MAX_DURATION_S}] s"),
@@ -824,10 +837,14 @@ impl Plan {
             .into());
         }
         if !(c.lead_in_s.is_finite() && c.lead_in_s >= 0.0) {
-            return Err(InvalidInput::new("lead_in_s", "must be finite and >= 0", c.lead_in_s).into());
+            return Err(
+                InvalidInput::new("lead_in_s", "must be finite and >= 0", c.lead_in_s).into(),
+            );
         }
         if !(c.segment_s.is_finite() && c.segment_s > 0.0) {
-            return Err(InvalidInput::new("segment_s", "must be finite and > 0", c.segment_s).into());
+            return Err(
+                InvalidInput::new("segment_s", "must be finite and > 0", c.segment_s).into(),
+            );
         }
         if !(c.safety > 0.0 && c.safety <= 1.0) {
             return Err(InvalidInput::new("safety", "must be in (0, 1]", c.safety).into());
@@ -910,7 +927,9 @@ impl Plan {
         }
         let steps = steps_f as usize;
         let lead_in_steps = (c.lead_in_s / dt).round() as usize;
-        let segment = ((c.segment_s / dt).ceil() as usize).next_power_of_two().max(16);
+        let segment = ((c.segment_s / dt).ceil() as usize)
+            .next_power_of_two()
+            .max(16);
         if steps + 1 < lead_in_steps + segment {
             return Err(InvalidInput::new(
                 "--duration",
@@ -1075,9 +1094,7 @@ impl Plan {
         let mut iter = results.into_iter();
         let (mut acc, first) = match iter.next() {
             Some((a, h)) => (a, h.unwrap_or_default()),
-            None => {
-                return Err(InvalidInput::new("--realisations", "must be at least 1", 0).into())
-            }
+            None => return Err(InvalidInput::new("--realisations", "must be at least 1", 0).into()),
         };
         let mut lines = acc.lines;
         let mut count = 1.0;
@@ -1136,6 +1153,7 @@ impl Plan {
 /// (rest: Frýba's initial condition; static: equilibrium under the forces at `t = 0`).
 /// No self-weight. The histories hold the rail displacement at `observe` (fixed on the rail)
 /// and under each force.
+#[allow(clippy::too_many_arguments)]
 pub fn moving_forces(
     rail: &ModalRail,
     forces: &[f64],

@@ -179,12 +179,9 @@ impl ModalRail {
         support: Option<SupportDynamics>,
     ) -> Result<Self> {
         if modes == 0 || modes > MAX_MODES {
-            return Err(InvalidInput::new(
-                "--modes",
-                format!("must be in 1..={MAX_MODES}"),
-                modes,
-            )
-            .into());
+            return Err(
+                InvalidInput::new("--modes", format!("must be in 1..={MAX_MODES}"), modes).into(),
+            );
         }
         crate::error::positive("rail length", length_m)?;
         let l = length_m;
@@ -384,7 +381,11 @@ mod tests {
         for i in 0..n {
             r.shapes_at(xs[i], &mut phi);
             let d: f64 = phi.iter().zip(&q).map(|(a, b)| a * b).sum();
-            assert!((w[i] - d).abs() < 1e-12 * d.abs().max(1e-6), "{i}: {} {d}", w[i]);
+            assert!(
+                (w[i] - d).abs() < 1e-12 * d.abs().max(1e-6),
+                "{i}: {} {d}",
+                w[i]
+            );
         }
         let p: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
         let mut f = vec![0.0; m];
@@ -396,7 +397,11 @@ mod tests {
                     p[i] * phi[k]
                 })
                 .sum();
-            assert!((f[k] - d).abs() < 1e-10 * r.shape_scale(), "{k}: {} {d}", f[k]);
+            assert!(
+                (f[k] - d).abs() < 1e-10 * r.shape_scale(),
+                "{k}: {} {d}",
+                f[k]
+            );
         }
     }
 

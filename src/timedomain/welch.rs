@@ -126,11 +126,7 @@ pub fn harmonic_amplitudes(x: &[f64], t0: f64, dt: f64, f0: f64) -> [f64; 3] {
         atb += row * xi;
     }
     match ata.lu().solve(&atb) {
-        Some(c) => [
-            c[1].hypot(c[2]),
-            c[3].hypot(c[4]),
-            c[5].hypot(c[6]),
-        ],
+        Some(c) => [c[1].hypot(c[2]), c[3].hypot(c[4]), c[5].hypot(c[6])],
         None => [f64::NAN; 3],
     }
 }
@@ -158,8 +154,14 @@ mod tests {
         let mut w = Welch::new(256, fs);
         w.add(&y);
         let total: f64 = w.psd().iter().sum::<f64>() * df;
-        assert!((total - amp * amp / 2.0).abs() < 1e-3 * amp * amp, "{total}");
+        assert!(
+            (total - amp * amp / 2.0).abs() < 1e-3 * amp * amp,
+            "{total}"
+        );
         let a = harmonic_amplitudes(&y, 0.0, 1.0 / fs, f / 2.0);
-        assert!(a[0] < 1e-9 && (a[1] - amp).abs() < 1e-9 && a[2] < 1e-9, "{a:?}");
+        assert!(
+            a[0] < 1e-9 && (a[1] - amp).abs() < 1e-9 && a[2] < 1e-9,
+            "{a:?}"
+        );
     }
 }
