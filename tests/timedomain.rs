@@ -488,3 +488,39 @@ fn simulate_csv_contract() {
         .starts_with("frequency_hz,"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The binary's output is byte-identical on 1 and 2 rayon threads (realisations run in
+/// parallel and are collected in order).
+#[test]
+fn simulate_output_independent_of_threads() {
+    let run = |threads: &str| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_sleeper"))
+            .args([
+                "simulate",
+                "--sleepers",
+                "50",
+                "--rail-length",
+                "30",
+                "--speed",
+                "60",
+                "--load",
+                "AW1",
+                "--duration",
+                "0.2",
+                "--realisations",
+                "3",
+                "--seed",
+                "9",
+            ])
+            .env("RAYON_NUM_THREADS", threads)
+            .output()
+            .expect("run sleeper");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        out.stdout
+    };
+    assert_eq!(run("1"), run("2"));
+}

@@ -152,7 +152,7 @@ pub const MAX_MODES: usize = 3000;
 /// Longest simulated time, s.
 pub const MAX_DURATION_S: f64 = 30.0;
 /// Most time steps of one realisation.
-pub const MAX_STEPS: usize = 20_000_000;
+pub const MAX_STEPS: usize = 4_000_000;
 /// Most realisations of one run.
 pub const MAX_REALISATIONS: usize = 10_000;
 
