@@ -15,6 +15,8 @@
 //! - [`contact`]: linearised Hertz contact stiffness.
 //! - [`coupled`]: the wheel–rail coupled solve, transfers and rail PSD.
 //! - [`spectra`]: irregularity spectra.
+//! - [`timedomain`]: time-domain moving train (Zhai's method, Hertz contact, modal rail).
+//! - [`simulate_cli`]: the `sleeper simulate` command.
 //! - [`study`]: TOML study files → validated model (the only I/O-free parser; file reading
 //!   happens in the CLI).
 #![deny(clippy::float_cmp)]

@@ -43,6 +43,7 @@ pub enum ObserveArg {
     Rail,
 }
 
+/// Flags of `sleeper simulate` (a contract: names do not change). Units: SI, speed km/h.
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
     /// Study file (TOML) overriding any model parameter; default: the paper's parameters.

@@ -95,8 +95,9 @@ pub struct Config {
     /// Lead-in discarded before any statistic, s, ≥ 0. Default 0.1 (the rail's transients
     /// decay in a few ms under the pad damping; the vehicle's do not reach the band).
     pub lead_in_s: f64,
-    /// Target Welch segment length, s (rounded up to a power-of-two number of steps).
-    /// Default 0.05 (about 20 Hz resolution… before rounding: 10–20 Hz).
+    /// Target Welch segment length, s, > 0, rounded up to a power-of-two number of steps (so
+    /// the segment is 1–2× this). Default 0.05: with the default step about 0.07–0.09 s,
+    /// bins of 11–14 Hz, about ten per one-third-octave band at 500 Hz.
     pub segment_s: f64,
     /// Time step, s; default none: `safety ×` the stability limit.
     pub dt_s: Option<f64>,
