@@ -87,7 +87,25 @@ fn short_model(n: usize) -> Model {
 /// of the static point deflection `≈ PL³/(3π⁴EI M³)`, 1e-4 of it).
 #[test]
 fn slow_force_swings_between_static_receptances() {
-    let model = short_model(20);
+    // the single pad, and pad – sleeper mass – layer (the mass is static-free here)
+    for layer in [
+        None,
+        Some(sleeper_spacing::model::SupportLayer {
+            sleeper_mass_kg: 140.0,
+            stiffness_n_per_m: 1e8,
+            damping_n_s_per_m: 8e4,
+            pad_loss_factor: None,
+            loss_factor: None,
+        }),
+    ] {
+        slow_force_case(layer);
+    }
+}
+
+fn slow_force_case(layer: Option<sleeper_spacing::model::SupportLayer>) {
+    let mut model = short_model(20);
+    let two_layer = layer.is_some();
+    model.support.layer = layer;
     let l = model.layout.length_m;
     let rail = ModalRail::from_model(&model, 120).unwrap();
     let p = 1e5;
@@ -125,7 +143,7 @@ fn slow_force_swings_between_static_receptances() {
     let swing_td = td_m - td_s;
     let swing_fd = fd_m - fd_s;
     println!(
-        "slow force: over sleeper {td_s:.5e} vs static {fd_s:.5e} ({:.2e}); mid-span {td_m:.5e} vs {fd_m:.5e} ({:.2e}); swing {swing_td:.4e} vs {swing_fd:.4e} ({:.2e})",
+        "slow force (two-layer {two_layer}): over sleeper {td_s:.5e} vs static {fd_s:.5e} ({:.2e}); mid-span {td_m:.5e} vs {fd_m:.5e} ({:.2e}); swing {swing_td:.4e} vs {swing_fd:.4e} ({:.2e})",
         td_s / fd_s - 1.0,
         td_m / fd_m - 1.0,
         swing_td / swing_fd - 1.0
