@@ -11,9 +11,11 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
+use crate::batch::write_atomic;
 use crate::cli::{load_study, progress_bar, CliError};
-use crate::coupled::Coupled;
+use crate::coupled::{finite_or_err, Coupled};
 use crate::error::Error;
+use crate::model::{LoadCase, Model};
 use crate::timedomain::{Config, ContactLaw, Observation, Plan, RunResult, Setting};
 
 /// `--vehicle`.
@@ -165,7 +167,7 @@ pub fn simulate(a: &SimulateArgs) -> Result<Vec<u8>, CliError> {
     let mut out = String::with_capacity(res.frequencies_hz.len() * 48);
     out.push_str("frequency_hz,psd_m2_per_hz,fd_psd_m2_per_hz\n");
     for ((f, g), gf) in res.frequencies_hz.iter().zip(&res.rail_psd).zip(&fd) {
-        crate::coupled::finite_or_err(*g, *f, "time-domain rail PSD")?;
+        finite_or_err(*g, *f, "time-domain rail PSD")?;
         out.push_str(&format!("{f},{g:e},{gf:e}\n"));
     }
     if let Some(dir) = &a.out {
@@ -177,7 +179,7 @@ pub fn simulate(a: &SimulateArgs) -> Result<Vec<u8>, CliError> {
         ];
         for (name, text) in files {
             let p = dir.join(name);
-            crate::batch::write_atomic(&p, text.as_bytes()).map_err(|e| {
+            write_atomic(&p, text.as_bytes()).map_err(|e| {
                 CliError::failure(format!("--out: cannot write '{}': {e}", p.display()))
             })?;
         }
@@ -190,9 +192,9 @@ pub fn simulate(a: &SimulateArgs) -> Result<Vec<u8>, CliError> {
 /// Welch bins average over and a point value would alias): the same case (`fixed`), or the
 /// mean over 8 positions of car and observation point across one bay (`moving`).
 fn frequency_domain(
-    model: &crate::model::Model,
+    model: &Model,
     plan: &Plan,
-    load: &crate::model::LoadCase,
+    load: &LoadCase,
     res: &RunResult,
 ) -> Result<Vec<f64>, CliError> {
     let (x_v, x_o) = (model.vehicle_x(), model.observation_x());

@@ -25,9 +25,10 @@ pub mod welch;
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use rayon::prelude::*;
 
-use crate::contact::{contact_stiffness, hertz_constant_conical};
+use crate::contact::{contact_stiffness, hertz_constant_conical, hertz_stiffness};
 use crate::error::{Error, InvalidInput, Result};
 use crate::model::Model;
+use crate::spectra::Spectrum;
 use crate::vehicle::{Mat10, VehicleModel, NDOF, W0};
 use crate::G_ACCEL;
 
@@ -817,7 +818,7 @@ pub struct Plan {
     vehicle: VehicleModel,
     contact: ContactModel,
     delta0: f64,
-    spectrum: crate::spectra::Spectrum,
+    spectrum: Spectrum,
 }
 
 impl Plan {
@@ -889,10 +890,7 @@ impl Plan {
         let k_h = contact_stiffness(&model.contact, &model.vehicle, c.payload_kg);
         let (contact, kc) = match c.contact {
             // tangent at 3P bounds the dynamic contact stiffness for the step limit
-            ContactLaw::Hertz => (
-                ContactModel::Hertz { g },
-                crate::contact::hertz_stiffness(g, 3.0 * p),
-            ),
+            ContactLaw::Hertz => (ContactModel::Hertz { g }, hertz_stiffness(g, 3.0 * p)),
             ContactLaw::Linear => (ContactModel::Linear { p, k_h, delta0 }, k_h),
         };
         let dt_limit = stability_limit(&rail, Some((&vehicle, kc)));

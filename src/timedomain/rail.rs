@@ -11,8 +11,9 @@
 //! Plan once: the mode shapes at the sleepers are precomputed both sleeper-major and
 //! mode-major, so the support forces cost two `N × M` axpy sweeps per step (O(N·M)).
 
-use crate::error::{InvalidInput, Result};
+use crate::error::{positive, InvalidInput, Result};
 use crate::model::{BeamTheory, Ends, Model};
+use crate::G_ACCEL;
 
 /// The second layer of a two-layer support, per sleeper (MODEL.md §1).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -183,7 +184,7 @@ impl ModalRail {
                 InvalidInput::new("--modes", format!("must be in 1..={MAX_MODES}"), modes).into(),
             );
         }
-        crate::error::positive("rail length", length_m)?;
+        positive("rail length", length_m)?;
         let l = length_m;
         let mut omega2 = Vec::with_capacity(modes);
         for k in 1..=modes {
@@ -275,7 +276,7 @@ impl ModalRail {
         (1..=self.modes)
             .map(|k| {
                 if k % 2 == 1 {
-                    -self.mass_per_length * crate::G_ACCEL * c * 2.0 * self.length_m
+                    -self.mass_per_length * G_ACCEL * c * 2.0 * self.length_m
                         / (k as f64 * std::f64::consts::PI)
                 } else {
                     0.0
