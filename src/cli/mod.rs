@@ -5,6 +5,8 @@
 //! stderr naming the flag or field, the rule and the given value, nothing on stdout;
 //! 1 a run-time failure (numerical breakdown, output not writable).
 
+pub mod simulate;
+
 use std::ffi::OsString;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -69,6 +71,10 @@ pub enum Command {
     Run(RunArgs),
     /// Combine shard folders of `sleeper run --shard` into exactly what one run gives.
     Merge(MergeArgs),
+    /// Time-domain moving train (Zhai's method, Hertz contact) → CSV on stdout:
+    /// frequency_hz,psd_m2_per_hz,fd_psd_m2_per_hz; --out DIR for time histories and lines.
+    #[command(allow_negative_numbers = true)]
+    Simulate(crate::cli::simulate::SimulateArgs),
 }
 
 #[derive(Args, Debug)]
@@ -389,6 +395,7 @@ pub fn execute(cli: &Cli) -> Result<Vec<u8>, CliError> {
         Command::Optimise(a) => optimise_cmd(a),
         Command::Run(a) => run_cmd(a),
         Command::Merge(a) => merge_cmd(a),
+        Command::Simulate(a) => crate::cli::simulate::simulate(a),
     }
 }
 

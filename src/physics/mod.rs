@@ -11,5 +11,6 @@ pub mod modal;
 pub mod model;
 pub mod periodic;
 pub mod spectra;
+pub mod timedomain;
 pub mod track;
 pub mod vehicle;
