@@ -14,6 +14,7 @@ fn report_md(toml: &str) -> String {
         lines: Vec::new(),
         psd_curves: Vec::new(),
         paper_pair: Vec::new(),
+        dense_fallbacks: 0,
     };
     let files = render(&r).unwrap();
     String::from_utf8(files[std::path::Path::new("report.md")].clone()).unwrap()
@@ -135,6 +136,7 @@ fn fig2_band_from_the_line_types() {
         lines: Vec::new(),
         psd_curves: Vec::new(),
         paper_pair: Vec::new(),
+        dense_fallbacks: 0,
     };
     let files = render(&r).unwrap();
     let svg =

@@ -875,6 +875,7 @@ fn sweep_cmd(a: &SweepArgs) -> Result<Vec<u8>, CliError> {
         eprintln!("sweep: {note}");
     }
     eprintln!("sweep: {}", base.source);
+    warn_dense_fallbacks(sweep_fallbacks(&sweep), "sweep");
     Ok(sweep_csv(&sweep, env.statistic).into_bytes())
 }
 
@@ -1078,6 +1079,7 @@ fn optimise_cmd(a: &OptimiseArgs) -> Result<Vec<u8>, CliError> {
         a.envelope.threads,
         || -> Result<OptimiseReport, CliError> {
             let sweep = crate::design::search::sweep(&ev, &counts, &|| pb.inc(1))?;
+            warn_dense_fallbacks(sweep_fallbacks(&sweep), "optimise");
             let refined = if spec.search.refine.is_empty() {
                 Vec::new()
             } else {
@@ -1334,7 +1336,24 @@ impl crate::study::batch::Progress for Bars {
 fn render_files(
     r: &crate::study::results::StudyResults,
 ) -> crate::error::Result<std::collections::BTreeMap<PathBuf, Vec<u8>>> {
+    warn_dense_fallbacks(r.dense_fallbacks, &format!("study '{}'", r.study.name));
     crate::study::report::render(r)
+}
+
+/// The dense-solver fallback is never silent: a warning on stderr with the count (it is also
+/// in `results.json` and in each count's `dense_fallbacks`).
+fn warn_dense_fallbacks(n: usize, what: &str) {
+    if n > 0 {
+        eprintln!(
+            "warning: {what}: {n} track factorisation(s) fell back to the dense pivoting solver \
+             (a negligible block pivot, near a sub-span resonance); the results are from the \
+             pivoting solve"
+        );
+    }
+}
+
+fn sweep_fallbacks(sweep: &crate::design::search::Sweep) -> usize {
+    sweep.rows.iter().map(|r| r.result.dense_fallbacks).sum()
 }
 
 fn summary_text(s: &crate::study::batch::RunSummary, out: &Path) -> String {

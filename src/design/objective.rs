@@ -285,7 +285,16 @@ pub struct DesignResult {
     pub grid: Vec<Vec<Vec<f64>>>,
     /// The refinements that decided the worst case (the worst position's).
     pub refinements: Vec<Refinement>,
+    /// Track factorisations of this design that fell back to the dense pivoting solver (a
+    /// negligible block pivot, issue 12): not silent, reported by the CLI and in
+    /// `results.json`. Case files written before this field read as 0.
+    #[serde(default)]
+    pub dense_fallbacks: usize,
 }
+
+/// One car position's result: worst case, grid statistic per load and speed, refinements,
+/// dense-solver fallbacks.
+type PositionResult = (Worst, Vec<Vec<f64>>, Vec<Refinement>, usize);
 
 /// Evaluates the objective for designs that share a vehicle, loads and excitation. Holds
 /// what does not depend on the track: the frequency grid and the wheelset receptances.
@@ -516,9 +525,11 @@ impl Evaluator {
         let mut grid = Vec::with_capacity(np);
         let mut refinements = Vec::new();
         let mut worst_idx = 0;
+        let mut dense_fallbacks = 0;
         for p in 0..np {
             let offset = a * p as f64 / np as f64;
-            let (w, g, r) = self.evaluate_position(model, track, offset)?;
+            let (w, g, r, fb) = self.evaluate_position(model, track, offset)?;
+            dense_fallbacks += fb;
             if p == 0 || w.value > per_position[worst_idx].value {
                 worst_idx = p;
                 refinements = r;
@@ -539,15 +550,18 @@ impl Evaluator {
             per_position,
             grid,
             refinements,
+            dense_fallbacks,
         })
     }
 
+    /// One car position: `(worst case, grid statistic per load and speed, refinements,
+    /// dense-solver fallbacks)`.
     fn evaluate_position(
         &self,
         model: &Model,
         track: &Track,
         offset: f64,
-    ) -> Result<(Worst, Vec<Vec<f64>>, Vec<Refinement>)> {
+    ) -> Result<PositionResult> {
         let x_v = model.vehicle_x() + offset;
         let x_o = model.observation_x() + offset;
         model.validate_geometry(x_o, x_v).map_err(|e| {
@@ -615,7 +629,8 @@ impl Evaluator {
             w.value = mean;
             (w, r)
         };
-        Ok((worst, grid, refs))
+        let fallbacks = scan.ws.borrow().dense_fallbacks();
+        Ok((worst, grid, refs, fallbacks))
     }
 
     /// The refined worst case over a set of (load, speed) combinations

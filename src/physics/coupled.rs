@@ -246,6 +246,7 @@ impl Coupled {
         Workspace {
             fact: Factored::empty(&self.plan),
             cols: vec![vec![Z; 4 + self.obs_x.len()]; 4],
+            fallbacks: 0,
         }
     }
 
@@ -264,6 +265,9 @@ impl Coupled {
             return Ok((ar, ao));
         }
         ws.fact.refactor(omega)?;
+        if ws.fact.used_dense_fallback() {
+            ws.fallbacks += 1;
+        }
         let targets: Vec<usize> = (0..4 + self.obs_x.len()).collect();
         ws.fact.receptances(&[0, 1, 2, 3], &targets, &mut ws.cols)?;
         let mut ar = [[Z; 4]; 4];
@@ -373,9 +377,16 @@ pub fn finite_or_err(x: f64, f_hz: f64, what: &'static str) -> Result<f64> {
 pub struct Workspace<'p> {
     fact: Factored<'p>,
     cols: Vec<Vec<C64>>,
+    /// Factorisations that fell back to the dense pivoting solver (a negligible block pivot).
+    fallbacks: usize,
 }
 
 impl Workspace<'_> {
+    /// How many factorisations of this workspace fell back to the dense pivoting solver.
+    pub fn dense_fallbacks(&self) -> usize {
+        self.fallbacks
+    }
+
     /// Whether the last factorisation fell back to the dense pivoting solver.
     pub fn used_dense_fallback(&self) -> bool {
         self.fact.used_dense_fallback()

@@ -239,7 +239,13 @@ pub fn finish(s: &ResolvedStudy, cases: Vec<Vec<CaseResult>>) -> Result<StudyRes
     } else {
         Vec::new()
     };
+    let dense_fallbacks = lines
+        .iter()
+        .flat_map(|l| &l.sweep.rows)
+        .map(|r| r.result.dense_fallbacks)
+        .sum();
     Ok(StudyResults {
+        dense_fallbacks,
         study: s.clone(),
         lines,
         psd_curves,

@@ -102,6 +102,11 @@ pub struct StudyResults {
     /// With the paper note: the paper's Fig. 7 pair, `(count, eq. 9 rms over 40–80 km/h dB/m)`
     /// for 75 and 88 sleepers.
     pub paper_pair: Vec<(usize, f64)>,
+    /// Track factorisations of the study's cases that fell back to the dense pivoting solver
+    /// (sum of [`crate::design::objective::DesignResult::dense_fallbacks`]); `sleeper run`
+    /// warns on stderr when it is not zero.
+    #[serde(default)]
+    pub dense_fallbacks: usize,
 }
 
 /// The names of the loads a line type evaluates (in evaluator order).
