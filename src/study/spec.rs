@@ -654,9 +654,11 @@ pub enum StudyError {
 pub fn parse_study(text: &str) -> Result<StudySpec, StudyError> {
     let mut spec: StudySpec =
         toml::from_str(text).map_err(|e| StudyError::Parse(one_line(&e, text)))?;
-    layout_fixes_count(&mut spec, text);
+    // the same text as a plain table: which keys the file itself gives
+    let raw = toml::from_str::<toml::Table>(text).unwrap_or_default();
+    layout_fixes_count(&mut spec, &raw);
     spec.model.validate()?;
-    one_damping_per_element(text)?;
+    one_damping_per_element(&raw)?;
     spec.envelope
         .validate(&spec.model, "envelope.")
         .map_err(crate::error::Error::from)?;
@@ -672,16 +674,12 @@ pub fn parse_study(text: &str) -> Result<StudySpec, StudyError> {
 /// give them. A key the file gives is kept, so an explicit contradiction is still an error
 /// (from [`Layout::validate`](crate::physics::model::Layout::validate) or
 /// [`StudySpec::resolve`]).
-fn layout_fixes_count(spec: &mut StudySpec, text: &str) {
+fn layout_fixes_count(spec: &mut StudySpec, raw: &toml::Table) {
     let Some(xs) = &spec.model.layout.positions_m else {
         return;
     };
-    // the text parsed as a StudySpec, so it parses as a table
-    let Ok(raw) = toml::from_str::<toml::Table>(text) else {
-        return;
-    };
     let given = |path: &[&str]| -> bool {
-        let mut t = &raw;
+        let mut t = raw;
         for (i, k) in path.iter().enumerate() {
             match t.get(*k) {
                 Some(toml::Value::Table(next)) if i + 1 < path.len() => t = next,
@@ -707,14 +705,11 @@ fn layout_fixes_count(spec: &mut StudySpec, text: &str) {
 /// dashpot ([`crate::physics::model::SupportLayer`]), so a file that sets both for one
 /// element with a non-zero dashpot sets a value that does nothing. Refused, naming the inert
 /// key; a layer needs one of the two.
-fn one_damping_per_element(text: &str) -> Result<(), StudyError> {
-    let Ok(raw) = toml::from_str::<toml::Table>(text) else {
-        return Ok(());
-    };
+fn one_damping_per_element(raw: &toml::Table) -> Result<(), StudyError> {
     let table = |t: &toml::Table, k: &str| -> Option<toml::Table> {
         t.get(k).and_then(|v| v.as_table()).cloned()
     };
-    let Some(support) = table(&raw, "model").and_then(|m| table(&m, "support")) else {
+    let Some(support) = table(raw, "model").and_then(|m| table(&m, "support")) else {
         return Ok(());
     };
     let Some(layer) = table(&support, "layer") else {
