@@ -904,77 +904,9 @@ fn decay_cmd(a: &DecayArgs) -> Result<Vec<u8>, CliError> {
             model.layout.length_m
         )));
     }
-    let bands = en15461_parallel(&model, &opts, a.threads)?;
+    // EN 15461 computes its band frequencies in parallel on the pool (`--threads`)
+    let bands = with_threads(a.threads, || crate::design::decay::en15461(&model, &opts))??;
     Ok(crate::design::decay::decay_csv(&bands).into_bytes())
-}
-
-/// [`crate::design::decay::en15461`] with the receptances of every band frequency computed in
-/// parallel first (the same track, points and solver per frequency, so the same numbers),
-/// then fed to [`crate::design::decay::en15461_from_fn`] in its order: the same result, byte for byte,
-/// on any number of threads.
-fn en15461_parallel(
-    model: &Model,
-    opts: &crate::design::decay::En15461Options,
-    threads: Option<usize>,
-) -> Result<Vec<crate::design::decay::BandDecay>, CliError> {
-    model.validate()?;
-    opts.validate()?;
-    let a = model.layout.spacing();
-    let mut m = model.clone();
-    if let Some(l) = opts.rail_length_m {
-        // as en15461: N' = round(L'/a) sleepers at the same spacing; its errors name the flag
-        let n = (l / a).round();
-        if !(2.0..=100_000.0).contains(&n) {
-            return Ok(crate::design::decay::en15461(model, opts)?);
-        }
-        let n = n as usize;
-        m.layout = crate::physics::model::Layout::new(n as f64 * a, n);
-    }
-    let Ok(x0) = crate::design::decay::en15461_x0(&m.layout, opts.positions) else {
-        return Ok(crate::design::decay::en15461(model, opts)?);
-    };
-    let step = m.layout.spacing();
-    let d: Vec<f64> = (0..opts.positions).map(|n| n as f64 * step).collect();
-    let points: Vec<f64> = d.iter().map(|v| x0 + v).collect();
-    if points.last().is_none_or(|&x| !(x < m.layout.length_m)) {
-        return Ok(crate::design::decay::en15461(model, opts)?);
-    }
-    let track = Track::from_model(&m);
-    let plan = track.plan(&points)?;
-    let freqs: Vec<f64> = opts
-        .bands()
-        .into_iter()
-        .flat_map(|b| crate::design::decay::band_grid(b, opts.freqs_per_band))
-        .map(|(f, _)| f)
-        .collect();
-    let targets: Vec<usize> = (0..points.len()).collect();
-    let a2 = par_frequencies(threads, &freqs, |chunk| {
-        let mut fact = crate::physics::track::Factored::empty(&plan);
-        let mut cols = vec![vec![crate::C64::new(0.0, 0.0); points.len()]];
-        chunk
-            .iter()
-            .map(|&f| {
-                fact.refactor(2.0 * std::f64::consts::PI * f)?;
-                fact.receptances(&[0], &targets, &mut cols)?;
-                Ok(cols[0].iter().map(|z| z.norm_sqr()).collect::<Vec<f64>>())
-            })
-            .collect()
-    })?;
-    let sub = crate::design::decay::En15461Options {
-        rail_length_m: None,
-        ..opts.clone()
-    };
-    let mut next = a2.into_iter();
-    Ok(crate::design::decay::en15461_from_fn(
-        &d,
-        &sub,
-        |_, out| {
-            if let Some(v) = next.next() {
-                out.copy_from_slice(&v);
-            }
-            Ok(())
-        },
-    )?)
 }
 
 /// Map `f` over `freqs` in ordered chunks on `threads` workers (or the global pool) and
@@ -985,20 +917,10 @@ fn par_frequencies<T: Send>(
     freqs: &[f64],
     f: impl Fn(&[f64]) -> crate::error::Result<Vec<T>> + Sync,
 ) -> Result<Vec<T>, CliError> {
-    use rayon::prelude::*;
-    let run = || -> crate::error::Result<Vec<T>> {
-        let workers = rayon::current_num_threads().max(1);
-        if workers == 1 || freqs.len() < 64 {
-            return f(freqs);
-        }
-        let chunk = freqs.len().div_ceil(4 * workers).max(16);
-        let parts: Vec<Vec<T>> = freqs
-            .par_chunks(chunk)
-            .map(&f)
-            .collect::<crate::error::Result<_>>()?;
-        Ok(parts.into_iter().flatten().collect())
-    };
-    Ok(with_threads(threads, run)??)
+    let f = &f;
+    Ok(with_threads(threads, || {
+        crate::physics::track::par_frequencies(freqs, f)
+    })??)
 }
 
 /// Decay-rate check of one count: EN 15461 mean over the bands inside the objective band,

@@ -50,7 +50,7 @@ use std::f64::consts::PI;
 use crate::error::{Error, InvalidInput, Result};
 use crate::physics::coupled::{speed_transfer, Coupled};
 use crate::physics::model::{Layout, Model};
-use crate::physics::track::{Factored, Track};
+use crate::physics::track::{par_frequencies, Factored, Track};
 use crate::C64;
 
 /// The constant of EN 15461 Formula 1, dB: `10·lg e = 4.3429…` rounded as the standard
@@ -547,14 +547,31 @@ pub fn en15461_track_at(
         }
     }
     let plan = track.plan(&points)?;
-    let mut fact = Factored::empty(&plan);
     let targets: Vec<usize> = (0..points.len()).collect();
-    let mut cols = vec![vec![Z; points.len()]];
-    en15461_from_fn(distances_m, opts, |omega, a2| {
-        fact.refactor(omega)?;
-        fact.receptances(&[0], &targets, &mut cols)?;
-        for (v, z) in a2.iter_mut().zip(&cols[0]) {
-            *v = z.norm_sqr();
+    // every band frequency's |α|² first, in parallel and in order (independent solves: the
+    // same numbers on any number of threads), then the engine in its own order
+    let freqs: Vec<f64> = opts
+        .bands()
+        .into_iter()
+        .flat_map(|b| band_grid(b, opts.freqs_per_band))
+        .map(|(f, _)| f)
+        .collect();
+    let a2 = par_frequencies(&freqs, |chunk| {
+        let mut fact = Factored::empty(&plan);
+        let mut cols = vec![vec![Z; points.len()]];
+        chunk
+            .iter()
+            .map(|&f| {
+                fact.refactor(2.0 * PI * f)?;
+                fact.receptances(&[0], &targets, &mut cols)?;
+                Ok(cols[0].iter().map(|z| z.norm_sqr()).collect::<Vec<f64>>())
+            })
+            .collect()
+    })?;
+    let mut next = a2.into_iter();
+    en15461_from_fn(distances_m, opts, |_, out| {
+        if let Some(v) = next.next() {
+            out.copy_from_slice(&v);
         }
         Ok(())
     })

@@ -115,6 +115,45 @@ struct RunKind {
     m: usize,
 }
 
+/// The track's end conditions on an assembled block-tridiagonal chain (2×2 blocks per node,
+/// `(w, θ)`): simply supported (`periodic = None`: the rows and columns of `w` at both end
+/// nodes replaced by the identity) or semi-infinite periodic track beyond both ends
+/// (`Some((a, d_left, d_right))`: the exact 2×2 dynamic stiffness of the semi-infinite
+/// periodic rail, [`semi_infinite_stiffness`], added at the end nodes). Shared by this
+/// solver and the dense reference assembly ([`crate::physics::track::TrackPlan`]).
+pub fn apply_ends(
+    diag: &mut [Mat2],
+    sup: &mut [Mat2],
+    periodic: Option<(f64, f64, f64)>,
+    rail: &Rail,
+    support: &Support,
+    omega: f64,
+) -> Result<()> {
+    let n = diag.len();
+    match periodic {
+        None => {
+            diag[0][0] = [ONE, Z];
+            diag[0][1][0] = Z;
+            sup[0][0] = [Z, Z];
+            diag[n - 1][0] = [ONE, Z];
+            diag[n - 1][1][0] = Z;
+            sup[n - 2][0][0] = Z;
+            sup[n - 2][1][0] = Z;
+        }
+        Some((a, d_left, d_right)) => {
+            let right = semi_infinite_stiffness(rail, support, a, d_right, omega)?;
+            let left = if (d_left - d_right).abs() <= NODE_MERGE_TOL_M {
+                mirror(&right)
+            } else {
+                mirror(&semi_infinite_stiffness(rail, support, a, d_left, omega)?)
+            };
+            diag[0] = m2::add(&diag[0], &left);
+            diag[n - 1] = m2::add(&diag[n - 1], &right);
+        }
+    }
+    Ok(())
+}
+
 /// The sleeper-node plan of a track for a set of points (built by [`crate::physics::track::TrackPlan`]).
 #[derive(Debug, Clone)]
 pub struct Skeleton {
@@ -609,34 +648,14 @@ impl<'s> Solver<'s> {
                 d[0][0] += ks * s;
             }
         }
-        match sk.periodic {
-            None => {
-                let (d, s) = (&mut self.diag, &mut self.sup);
-                d[0][0] = [ONE, Z];
-                d[0][1][0] = Z;
-                s[0][0] = [Z, Z];
-                d[n - 1][0] = [ONE, Z];
-                d[n - 1][1][0] = Z;
-                s[n - 2][0][0] = Z;
-                s[n - 2][1][0] = Z;
-            }
-            Some((a, d_left, d_right)) => {
-                let right = semi_infinite_stiffness(&sk.rail, &sk.support, a, d_right, omega)?;
-                let left = if (d_left - d_right).abs() <= NODE_MERGE_TOL_M {
-                    mirror(&right)
-                } else {
-                    mirror(&semi_infinite_stiffness(
-                        &sk.rail,
-                        &sk.support,
-                        a,
-                        d_left,
-                        omega,
-                    )?)
-                };
-                self.diag[0] = m2::add(&self.diag[0], &left);
-                self.diag[n - 1] = m2::add(&self.diag[n - 1], &right);
-            }
-        }
+        apply_ends(
+            &mut self.diag,
+            &mut self.sup,
+            sk.periodic,
+            &sk.rail,
+            &sk.support,
+            omega,
+        )?;
         if self.eliminate().is_none() {
             self.dense = true;
         }

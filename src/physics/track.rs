@@ -31,10 +31,27 @@
 use crate::error::{Error, InvalidInput, Result};
 use crate::physics::condense::{Skeleton, Solver};
 use crate::physics::model::{Ends, Model, Rail, Support};
-use crate::physics::periodic::{mirror, semi_infinite_stiffness};
 use crate::C64;
 
 pub use crate::physics::condense::NODE_MERGE_TOL_M;
+
+/// Map `f` over `freqs` in ordered chunks on the current rayon pool and concatenate: each
+/// chunk is computed exactly as a serial loop over it would be (its own factorisation
+/// buffers), so the result does not depend on the number of threads. Frequency sweeps of
+/// track solves (`receptance`, `psd`, EN 15461) are independent per frequency.
+pub fn par_frequencies<T: Send>(
+    freqs: &[f64],
+    f: impl Fn(&[f64]) -> Result<Vec<T>> + Sync,
+) -> Result<Vec<T>> {
+    use rayon::prelude::*;
+    let workers = rayon::current_num_threads().max(1);
+    if workers == 1 || freqs.len() < 64 {
+        return f(freqs);
+    }
+    let chunk = freqs.len().div_ceil(4 * workers).max(16);
+    let parts: Vec<Vec<T>> = freqs.par_chunks(chunk).map(&f).collect::<Result<_>>()?;
+    Ok(parts.into_iter().flatten().collect())
+}
 
 /// A finite rail on discrete supports: what [`TrackPlan`] is built from.
 #[derive(Debug, Clone, PartialEq)]
@@ -270,38 +287,15 @@ impl TrackPlan {
                 d[0][0] += ks * s;
             }
         }
-        match self.periodic {
-            None => {
-                // Simply supported ends: w = 0 → identity row/column for w at both end nodes.
-                diag[0][0] = [ONE, Z];
-                diag[0][1][0] = Z;
-                sup[0][0] = [Z, Z];
-                diag[n - 1][0] = [ONE, Z];
-                diag[n - 1][1][0] = Z;
-                sup[n - 2][0][0] = Z;
-                sup[n - 2][1][0] = Z;
-            }
-            Some((a, d_left, d_right)) => {
-                let right = semi_infinite_stiffness(&self.rail, &self.support, a, d_right, omega)?;
-                let left = if (d_left - d_right).abs() <= NODE_MERGE_TOL_M {
-                    mirror(&right)
-                } else {
-                    mirror(&semi_infinite_stiffness(
-                        &self.rail,
-                        &self.support,
-                        a,
-                        d_left,
-                        omega,
-                    )?)
-                };
-                for r in 0..2 {
-                    for c in 0..2 {
-                        diag[0][r][c] += left[r][c];
-                        diag[n - 1][r][c] += right[r][c];
-                    }
-                }
-            }
-        }
+        // Simply supported ends: w = 0 → identity row/column for w at both end nodes.
+        crate::physics::condense::apply_ends(
+            diag,
+            sup,
+            self.periodic,
+            &self.rail,
+            &self.support,
+            omega,
+        )?;
         Ok(())
     }
 
