@@ -586,11 +586,13 @@ fn receptance(a: &ReceptanceArgs) -> Result<Vec<u8>, CliError> {
             rows.extend(freqs.iter().copied().zip(r));
         }
     }
+    use std::fmt::Write as _;
     let mut out = String::with_capacity(rows.len() * 64);
     out.push_str("frequency_hz,re_m_per_n,im_m_per_n,abs_m_per_n\n");
     for (f, r) in rows {
         crate::physics::coupled::finite_or_err(r.norm(), f, "receptance")?;
-        out.push_str(&format!("{f},{:e},{:e},{:e}\n", r.re, r.im, r.norm()));
+        // written in place (no String per row); writing to a String cannot fail
+        let _ = writeln!(out, "{f},{:e},{:e},{:e}", r.re, r.im, r.norm());
     }
     Ok(out.into_bytes())
 }
@@ -631,10 +633,11 @@ fn psd(a: &PsdArgs) -> Result<Vec<u8>, CliError> {
     let g = par_frequencies(a.common.threads, &freqs, |chunk| {
         coupled.psd_curve(&model, chunk, speed, 0, 0)
     })?;
+    use std::fmt::Write as _;
     let mut out = String::with_capacity(freqs.len() * 32);
     out.push_str("frequency_hz,psd_m2_per_hz\n");
     for (f, g) in freqs.iter().zip(g) {
-        out.push_str(&format!("{f},{g:e}\n"));
+        let _ = writeln!(out, "{f},{g:e}");
     }
     Ok(out.into_bytes())
 }

@@ -194,12 +194,29 @@ fn ratios_closed(q: C64) -> Ratios {
 /// - `ei`: bending stiffness, N·m² (complex for a loss factor: `EI(1 + iη)`);
 /// - `m`: mass per length, kg/m; `l`: length, m; `omega`: rad/s (≥ 0).
 pub fn euler_segment(ei: C64, m: f64, l: f64, omega: f64) -> Seg4 {
+    euler_blocks(ei, m, l, omega).to_seg4()
+}
+
+/// The six distinct entries `(k11, k12, k13, k14, k22, k24)` of an Euler segment as blocks:
+/// `K = [[k11, k12, k13, k14], [k12, k22, −k14, k24], [k13, −k14, k11, −k12], [k14, k24,
+/// −k12, k22]]`.
+fn euler_entries_to_blocks(k: [C64; 6]) -> SegBlocks {
+    let [k11, k12, k13, k14, k22, k24] = k;
+    SegBlocks {
+        k11: [[k11, k12], [k12, k22]],
+        k12: [[k13, k14], [-k14, k24]],
+        k22: [[k11, -k12], [-k12, k22]],
+    }
+}
+
+/// [`euler_segment`] as 2×2 blocks (what the track solver assembles; no 4×4 round trip).
+pub fn euler_blocks(ei: C64, m: f64, l: f64, omega: f64) -> SegBlocks {
     if ei.im == 0.0 {
         // No rail loss above the series range: every quantity is real, so real arithmetic
         // (the same formulas; round-off only differs from the complex path).
         let q = m * omega * omega * l.powi(4) / ei.re;
         if q >= SERIES_LIMIT {
-            return euler_segment_real(ei.re, q, l);
+            return euler_blocks_real(ei.re, q, l);
         }
     }
     let q = C64::new(m * omega * omega * l.powi(4), 0.0) / ei;
@@ -212,37 +229,29 @@ pub fn euler_segment(ei: C64, m: f64, l: f64, omega: f64) -> Seg4 {
     };
     let k = ei / (l * l * l);
     let inv_d = C64::new(1.0, 0.0) / r.d;
-    let k11 = k * r.p1 * inv_d;
-    let k12 = k * r.p2 * inv_d * l;
-    let k13 = -k * r.q1 * inv_d;
-    let k14 = k * r.q2 * inv_d * l;
-    let k22 = k * r.p3 * inv_d * (l * l);
-    let k24 = k * r.q3 * inv_d * (l * l);
-    [
-        [k11, k12, k13, k14],
-        [k12, k22, -k14, k24],
-        [k13, -k14, k11, -k12],
-        [k14, k24, -k12, k22],
-    ]
+    euler_entries_to_blocks([
+        k * r.p1 * inv_d,
+        k * r.p2 * inv_d * l,
+        -k * r.q1 * inv_d,
+        k * r.q2 * inv_d * l,
+        k * r.p3 * inv_d * (l * l),
+        k * r.q3 * inv_d * (l * l),
+    ])
 }
 
-/// [`euler_segment`] for real `EI` and real `q = mω²l⁴/EI ≥` [`SERIES_LIMIT`].
-fn euler_segment_real(ei: f64, q: f64, l: f64) -> Seg4 {
+/// [`euler_blocks`] for real `EI` and real `q = mω²l⁴/EI ≥` [`SERIES_LIMIT`].
+fn euler_blocks_real(ei: f64, q: f64, l: f64) -> SegBlocks {
     let [p1, p2, p3, q1, q2, q3, d] = ratios_closed_real_f64(q);
     let kd = ei / (l * l * l) / d;
     let re = |x: f64| C64::new(x, 0.0);
-    let k11 = re(kd * p1);
-    let k12 = re(kd * p2 * l);
-    let k13 = re(-kd * q1);
-    let k14 = re(kd * q2 * l);
-    let k22 = re(kd * p3 * (l * l));
-    let k24 = re(kd * q3 * (l * l));
-    [
-        [k11, k12, k13, k14],
-        [k12, k22, -k14, k24],
-        [k13, -k14, k11, -k12],
-        [k14, k24, -k12, k22],
-    ]
+    euler_entries_to_blocks([
+        re(kd * p1),
+        re(kd * p2 * l),
+        re(-kd * q1),
+        re(kd * q2 * l),
+        re(kd * p3 * (l * l)),
+        re(kd * q3 * (l * l)),
+    ])
 }
 
 /// A 2×2 complex block.
@@ -296,11 +305,6 @@ pub(crate) mod m2 {
         [[-a[0][0], -a[0][1]], [-a[1][0], -a[1][1]]]
     }
 
-    #[inline]
-    pub fn t(a: &Mat2) -> Mat2 {
-        [[a[0][0], a[1][0]], [a[0][1], a[1][1]]]
-    }
-
     /// `(a + aᵀ)/2`.
     #[inline]
     pub fn sym(a: &Mat2) -> Mat2 {
@@ -347,6 +351,19 @@ pub struct SegBlocks {
 }
 
 impl SegBlocks {
+    /// Every entry NaN: what a segment is exactly at a pole of its stiffness.
+    pub const NAN: SegBlocks = {
+        let n = C64 {
+            re: f64::NAN,
+            im: f64::NAN,
+        };
+        SegBlocks {
+            k11: [[n, n], [n, n]],
+            k12: [[n, n], [n, n]],
+            k22: [[n, n], [n, n]],
+        }
+    };
+
     pub fn from_seg4(k: &Seg4) -> Self {
         let b = |r: usize, c: usize| [[k[r][c], k[r][c + 1]], [k[r + 1][c], k[r + 1][c + 1]]];
         Self {
@@ -374,16 +391,67 @@ impl SegBlocks {
     /// combined segment. `None` when the condensed node block is singular (the combined
     /// segment clamped at both ends resonates there with no motion of its ends).
     pub fn join(&self, right: &SegBlocks, node: &Mat2) -> Option<SegBlocks> {
-        let s = m2::add(&m2::add(&self.k22, &right.k11), node);
-        let si = m2::inv(&s)?;
+        // Every diagonal block is symmetric (reciprocity), so is the middle node's `S` and
+        // so are the condensed diagonal blocks: only their upper triangles are computed.
+        let (a, c, n) = (&self.k22, &right.k11, node);
+        let s00 = a[0][0] + c[0][0] + n[0][0];
+        let s01 = a[0][1] + c[0][1] + n[0][1];
+        let s11 = a[1][1] + c[1][1] + n[1][1];
+        // S⁻¹ with m2::inv's rule (negligible or non-finite determinant: None)
+        let det = s00 * s11 - s01 * s01;
+        let l1 = |z: C64| z.re.abs() + z.im.abs();
+        let o = l1(s01);
+        if !(l1(det) > 1e-15 * (l1(s00) * l1(s11)).max(o * o)) || !det.is_finite() {
+            return None;
+        }
+        let r = CONE / det;
+        let (i00, i01, i11) = (s11 * r, -s01 * r, s00 * r);
         let b1 = &self.k12;
         let b2 = &right.k12;
-        let b1_si = m2::mul(b1, &si);
-        let b2t_si = m2::mul(&m2::t(b2), &si);
+        // b1·S⁻¹ and b2ᵀ·S⁻¹
+        let p = [
+            [
+                b1[0][0] * i00 + b1[0][1] * i01,
+                b1[0][0] * i01 + b1[0][1] * i11,
+            ],
+            [
+                b1[1][0] * i00 + b1[1][1] * i01,
+                b1[1][0] * i01 + b1[1][1] * i11,
+            ],
+        ];
+        let q = [
+            [
+                b2[0][0] * i00 + b2[1][0] * i01,
+                b2[0][0] * i01 + b2[1][0] * i11,
+            ],
+            [
+                b2[0][1] * i00 + b2[1][1] * i01,
+                b2[0][1] * i01 + b2[1][1] * i11,
+            ],
+        ];
+        // k11 − p b1ᵀ, −p b2, k22 − q b2 (upper triangles of the symmetric ones)
+        let (l, rr) = (&self.k11, &right.k22);
+        let l01 = l[0][1] - (p[0][0] * b1[1][0] + p[0][1] * b1[1][1]);
+        let r01 = rr[0][1] - (q[0][0] * b2[0][1] + q[0][1] * b2[1][1]);
         Some(SegBlocks {
-            k11: m2::sym(&m2::sub(&self.k11, &m2::mul(&b1_si, &m2::t(b1)))),
-            k12: m2::neg(&m2::mul(&b1_si, b2)),
-            k22: m2::sym(&m2::sub(&right.k22, &m2::mul(&b2t_si, b2))),
+            k11: [
+                [l[0][0] - (p[0][0] * b1[0][0] + p[0][1] * b1[0][1]), l01],
+                [l01, l[1][1] - (p[1][0] * b1[1][0] + p[1][1] * b1[1][1])],
+            ],
+            k12: [
+                [
+                    -(p[0][0] * b2[0][0] + p[0][1] * b2[1][0]),
+                    -(p[0][0] * b2[0][1] + p[0][1] * b2[1][1]),
+                ],
+                [
+                    -(p[1][0] * b2[0][0] + p[1][1] * b2[1][0]),
+                    -(p[1][0] * b2[0][1] + p[1][1] * b2[1][1]),
+                ],
+            ],
+            k22: [
+                [rr[0][0] - (q[0][0] * b2[0][0] + q[0][1] * b2[1][0]), r01],
+                [r01, rr[1][1] - (q[1][0] * b2[0][1] + q[1][1] * b2[1][1])],
+            ],
         })
     }
 }
@@ -541,6 +609,7 @@ fn basis(p: C64, q: C64, x: f64) -> [C64; 4] {
     ]
 }
 
+#[cfg(test)]
 fn mat4_mul(a: &Mat4, b: &Mat4) -> Mat4 {
     let mut c = [[CZ; 4]; 4];
     for i in 0..4 {
@@ -562,7 +631,53 @@ fn mat4_mul(a: &Mat4, b: &Mat4) -> Mat4 {
 /// internal shear force and `M = EIψ′` the bending moment (module docs). With
 /// [`BeamSection::euler`] it is the Euler–Bernoulli transfer matrix (`θ = w′`, `V = −EIw‴`).
 /// `det T = 1`, and `T` is symplectic: `TᵀJT = J`, `J = [[0, I], [−I, 0]]`.
+///
+/// `T = c₀I + c₁A + c₂A² + c₃A³` with the powers of the sparse generator written out: with
+/// `s = 1/κGA`, `e = 1/EI`, `μ = mω²`, `ρ = ρIω²`,
+/// `A² = [[−sμ, 0, 0, e], [0, −eρ, −e, 0], [0, −μ, −sμ, 0], [μ, 0, 0, −eρ]]` and
+/// `A³ = [[0, −(sμ + eρ), −(s²μ + e), 0], [eμ, 0, 0, −e²ρ], [sμ², 0, 0, −eμ], [0, μ + eρ²,
+/// sμ + eρ, 0]]` (checked against the generic product, unit test).
 pub fn transfer_matrix(s: &BeamSection, l: f64, omega: f64) -> Mat4 {
+    let (p, q) = s.pq(omega);
+    let [c0, c1, c2, c3] = basis(p, q, l);
+    let w2 = omega * omega;
+    let sh = s.shear_compliance;
+    let e = CONE / s.ei;
+    let mu = s.mass_per_length * w2;
+    let rho = s.rotary_inertia * w2;
+    let (smu, erho) = (sh * mu, e * rho);
+    [
+        [
+            c0 - c2 * smu,
+            c1 - c3 * (smu + erho),
+            c1 * sh - c3 * (sh * smu + e),
+            c2 * e,
+        ],
+        [
+            c3 * (e * mu),
+            c0 - c2 * erho,
+            -c2 * e,
+            c1 * e - c3 * (e * erho),
+        ],
+        [
+            -c1 * mu + c3 * (smu * mu),
+            -c2 * mu,
+            c0 - c2 * smu,
+            -c3 * (e * mu),
+        ],
+        [
+            c2 * mu,
+            -c1 * rho + c3 * (mu + erho * rho),
+            -c1 + c3 * (smu + erho),
+            c0 - c2 * erho,
+        ],
+    ]
+}
+
+/// The generic `c₀I + c₁A + c₂A² + c₃A³` by matrix products (the check of
+/// [`transfer_matrix`]'s closed-form powers).
+#[cfg(test)]
+fn transfer_matrix_by_products(s: &BeamSection, l: f64, omega: f64) -> Mat4 {
     let (p, q) = s.pq(omega);
     let c = basis(p, q, l);
     let a = s.generator(omega);
@@ -605,23 +720,26 @@ const TM_PIECE_GROWTH: f64 = 2.0;
 /// frequency ≥ 0, below and above the cut-off `√(κGA/ρI)`. Non-finite entries only exactly at
 /// a clamped–clamped natural frequency of the segment (a pole of the exact stiffness).
 pub fn timoshenko_segment(s: &BeamSection, l: f64, omega: f64) -> Seg4 {
+    match timoshenko_blocks(s, l, omega) {
+        Some(k) => k.to_seg4(),
+        None => [[C64::new(f64::NAN, f64::NAN); 4]; 4],
+    }
+}
+
+/// [`timoshenko_segment`] as 2×2 blocks; `None` exactly at a clamped–clamped natural
+/// frequency of the segment or of one of its pieces.
+pub fn timoshenko_blocks(s: &BeamSection, l: f64, omega: f64) -> Option<SegBlocks> {
     let g = growth(s, l, omega);
     let mut levels = 0u32;
     if g > TM_PIECE_GROWTH {
         levels = (g / TM_PIECE_GROWTH).log2().ceil().clamp(0.0, 60.0) as u32;
     }
     let piece = l / 2f64.powi(levels as i32);
-    let nan = C64::new(f64::NAN, f64::NAN);
-    let Some(mut k) = stiffness_from_transfer(&transfer_matrix(s, piece, omega)) else {
-        return [[nan; 4]; 4];
-    };
+    let mut k = stiffness_from_transfer(&transfer_matrix(s, piece, omega))?;
     for _ in 0..levels {
-        match k.join(&k, &m2::ZERO) {
-            Some(j) => k = j,
-            None => return [[nan; 4]; 4],
-        }
+        k = k.join(&k, &m2::ZERO)?;
     }
-    k.to_seg4()
+    Some(k)
 }
 
 /// Static shear-flexible (Timoshenko) beam element, `θ` = section rotation:
@@ -716,6 +834,41 @@ mod tests {
                 assert!((got - want).abs() <= 1e-4 * corr.abs().max(1e-6 * k0[0][0]));
             }
         }
+    }
+
+    /// The closed-form powers of the generator in [`transfer_matrix`] equal the generic
+    /// matrix products, for Euler and Timoshenko sections, with and without loss, below and
+    /// above the Timoshenko cut-off, on the series and the closed-form branch of the basis.
+    #[test]
+    fn transfer_matrix_closed_form_powers_equal_products() {
+        let ei = 6.4e6;
+        let sections = [
+            BeamSection::euler(C64::new(ei, 0.0), 60.6),
+            BeamSection::euler(C64::new(ei, 0.02 * ei), 60.6),
+            BeamSection::timoshenko(C64::new(ei, 0.0), C64::new(2.5e8, 0.0), 60.6, 0.24),
+            BeamSection::timoshenko(C64::new(ei, 0.1 * ei), C64::new(2.5e8, 2.5e7), 60.6, 0.24),
+        ];
+        let mut checked = 0;
+        for s in &sections {
+            for f in [0.5, 40.0, 700.0, 2500.0, 6000.0, 40_000.0] {
+                for l in [0.01, 0.3, 0.6, 2.0] {
+                    let omega = 2.0 * std::f64::consts::PI * f;
+                    let a = transfer_matrix(s, l, omega);
+                    let b = transfer_matrix_by_products(s, l, omega);
+                    let scale = b.iter().flatten().fold(0.0_f64, |m, z| m.max(z.norm()));
+                    for i in 0..4 {
+                        for j in 0..4 {
+                            let d = (a[i][j] - b[i][j]).norm();
+                            // per entry: a wrong small entry is not hidden by a large one
+                            let tol = 1e-9 * b[i][j].norm() + 1e-15 * scale;
+                            assert!(d <= tol, "{s:?} f={f} l={l} ({i},{j}): {d:e}");
+                        }
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, 96);
     }
 
     /// Series and closed form agree around the switch point.

@@ -87,7 +87,7 @@ const ONE: C64 = C64 { re: 1.0, im: 0.0 };
 pub const POINT_ON_NODE_TOL_M: f64 = 1e-14;
 
 /// Shortest run of identical bays that is condensed (shorter runs stay in the chain).
-const MIN_RUN: usize = 4;
+const MIN_RUN: usize = 3;
 
 /// Where a requested point sits on the sleeper-node skeleton.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -190,6 +190,20 @@ pub struct Skeleton {
     lengths: Vec<f64>,
     /// Condensed run kinds.
     runs: Vec<RunKind>,
+    /// Doubling tables shared by runs of the same bay type: `(length index, support scale,
+    /// largest run length)`.
+    tables: Vec<(usize, f64, usize)>,
+    /// Doubling table of each run kind (index into `tables`).
+    run_table: Vec<usize>,
+    /// How each run kind is composed, in the order to compute them: `(run, base, rest)`,
+    /// `K(m) = join(K(base run), K(rest))` with `K(rest)` from the doubling table (binary),
+    /// or `K(m)` from the table alone (`base = None`, `rest = m`): whichever costs fewer
+    /// joins (e.g. runs of 59 and 60 bays: `K(60) = join(K(59), K(1))`, one join instead of
+    /// three).
+    run_plan: Vec<(usize, Option<usize>, usize)>,
+    /// Kept nodes whose diagonal block of the inverse `G_kk` a solve reads (the first node
+    /// of every point and the second of a point inside a span).
+    g_needed: Vec<bool>,
     /// Point kinds: `(span length, piece d, piece l − d)` as indices into `lengths`.
     kinds: Vec<(usize, usize)>,
     points: Vec<PointAt>,
@@ -334,6 +348,36 @@ impl Skeleton {
                 *k = kept_of[*k];
             }
         }
+        let mut tables: Vec<(usize, f64, usize)> = Vec::new();
+        let run_table: Vec<usize> = runs
+            .iter()
+            .map(|r| {
+                match tables
+                    .iter()
+                    .position(|t| t.0 == r.len && t.1.to_bits() == r.scale.to_bits())
+                {
+                    Some(i) => {
+                        tables[i].2 = tables[i].2.max(r.m);
+                        i
+                    }
+                    None => {
+                        tables.push((r.len, r.scale, r.m));
+                        tables.len() - 1
+                    }
+                }
+            })
+            .collect();
+        let run_plan = compose_plan(&runs, &run_table);
+        let mut g_needed = vec![false; kept_support.len()];
+        for p in &points_at {
+            match *p {
+                PointAt::Node(k) => g_needed[k] = true,
+                PointAt::Span { seg, .. } => {
+                    g_needed[kept_of[seg]] = true;
+                    g_needed[kept_of[seg] + 1] = true;
+                }
+            }
+        }
         let sk = Self {
             rail: rail.clone(),
             support: support.clone(),
@@ -347,6 +391,10 @@ impl Skeleton {
             elems,
             lengths,
             runs,
+            tables,
+            run_table,
+            run_plan,
+            g_needed,
             kinds,
             points: points_at,
             pairs,
@@ -480,14 +528,13 @@ pub struct Solver<'s> {
     omega: f64,
     segs: Vec<SegBlocks>,
     run_k: Vec<SegBlocks>,
-    /// Doubling tables `K(2ʲ)` per bay type `(length index, support scale bits)`.
-    pow: Vec<((usize, u64), Vec<SegBlocks>)>,
+    /// Doubling tables `K(2ʲ)` per bay type ([`Skeleton`]'s `tables`), kept between
+    /// frequencies so that no table is allocated per frequency.
+    pow: Vec<Vec<SegBlocks>>,
     kinds: Vec<KindData>,
     pair_g: Vec<C64>,
     diag: Vec<Mat2>,
     sup: Vec<Mat2>,
-    uinv: Vec<Mat2>,
-    vinv: Vec<Mat2>,
     /// Left propagators `U_k⁻¹ B_k`: `x_k = −lprop[k]·x_{k+1}` left of a load.
     lprop: Vec<Mat2>,
     /// Right propagators `V_k⁻¹ B_{k−1}ᵀ`: `x_k = −rprop[k]·x_{k−1}` right of a load.
@@ -495,6 +542,9 @@ pub struct Solver<'s> {
     g: Vec<Mat2>,
     dense: bool,
     x: Vec<[C64; 2]>,
+    /// [`Solver::receptance_block`]'s buffers.
+    order: Vec<(usize, usize, usize)>,
+    hi_after: Vec<usize>,
 }
 
 #[inline]
@@ -524,6 +574,26 @@ fn add2(a: &[C64; 2], b: &[C64; 2]) -> [C64; 2] {
     [a[0] + b[0], a[1] + b[1]]
 }
 
+/// `aᵀ`.
+#[inline(always)]
+fn tr(a: &Mat2) -> Mat2 {
+    [[a[0][0], a[1][0]], [a[0][1], a[1][1]]]
+}
+
+/// Inverse with the block LU's pivot rule: `None` when the determinant is below 1e-13 of the
+/// entries' products, or not finite.
+#[inline(always)]
+fn inv_pivot(a: &Mat2) -> Option<Mat2> {
+    let det = m2::det(a);
+    let l1 = |z: C64| z.re.abs() + z.im.abs();
+    let scale = (l1(a[0][0]) * l1(a[1][1])).max(l1(a[0][1]) * l1(a[1][0]));
+    if !(l1(det) > 1e-13 * scale) || !det.is_finite() {
+        return None;
+    }
+    let r = ONE / det;
+    Some([[a[1][1] * r, -a[0][1] * r], [-a[1][0] * r, a[0][0] * r]])
+}
+
 fn numerical(omega: f64, what: &'static str, detail: &str) -> Error {
     Error::Numerical {
         what,
@@ -548,6 +618,30 @@ fn run_stiffness(pow: &[SegBlocks], node: &Mat2, m: usize) -> Option<SegBlocks> 
     acc
 }
 
+/// The order and recipe of the run stiffnesses ([`Skeleton`]'s `run_plan`): runs of one
+/// doubling table by increasing length, each from the table alone (`popcount(m) − 1` joins) or
+/// from a shorter run of the same table plus the rest (`popcount(m − m′)` joins), whichever is
+/// fewer.
+fn compose_plan(runs: &[RunKind], run_table: &[usize]) -> Vec<(usize, Option<usize>, usize)> {
+    let mut order: Vec<usize> = (0..runs.len()).collect();
+    order.sort_by_key(|&i| (run_table[i], runs[i].m));
+    let mut plan: Vec<(usize, Option<usize>, usize)> = Vec::with_capacity(runs.len());
+    for (pos, &i) in order.iter().enumerate() {
+        let m = runs[i].m;
+        let mut best = (m.count_ones() - 1, None, m);
+        for &j in &order[..pos] {
+            if run_table[j] == run_table[i] && runs[j].m < m {
+                let rest = m - runs[j].m;
+                if rest.count_ones() < best.0 {
+                    best = (rest.count_ones(), Some(j), rest);
+                }
+            }
+        }
+        plan.push((i, best.1, best.2));
+    }
+    plan
+}
+
 /// Extend `pow` (starting from one bay, `pow[0]`) by doubling, `K(2ʲ⁺¹) = join(K(2ʲ), K(2ʲ),
 /// node)` (the Schur complement of the shared middle node), until it covers `m` bays.
 fn doubling_table(pow: &mut Vec<SegBlocks>, node: &Mat2, m: usize) -> Option<()> {
@@ -567,18 +661,18 @@ impl<'s> Solver<'s> {
             omega: f64::NAN,
             segs: Vec::with_capacity(sk.lengths.len()),
             run_k: Vec::with_capacity(sk.runs.len()),
-            pow: Vec::new(),
+            pow: vec![Vec::new(); sk.tables.len()],
             kinds: Vec::with_capacity(sk.kinds.len()),
             pair_g: Vec::with_capacity(sk.pairs.len()),
             diag: Vec::with_capacity(n),
             sup: Vec::with_capacity(n),
-            uinv: vec![m2::ZERO; n],
-            vinv: vec![m2::ZERO; n],
             lprop: vec![m2::ZERO; n],
             rprop: vec![m2::ZERO; n],
             g: vec![m2::ZERO; n],
             dense: false,
             x: vec![[Z, Z]; n],
+            order: Vec::new(),
+            hi_after: Vec::new(),
         }
     }
 
@@ -604,26 +698,28 @@ impl<'s> Solver<'s> {
         self.segs.extend(
             sk.lengths
                 .iter()
-                .map(|&l| SegBlocks::from_seg4(&sk.rail.segment(l, omega))),
+                .map(|&l| sk.rail.segment_blocks(l, omega).unwrap_or(SegBlocks::NAN)),
         );
         let ks = sk.support.dynamic_stiffness(omega);
+        for (table, &(len, scale, m)) in self.pow.iter_mut().zip(&sk.tables) {
+            table.clear();
+            table.push(self.segs[len]);
+            doubling_table(table, &m2::diag(ks * scale, Z), m)
+                .ok_or_else(|| fail("condensed run of bays"))?;
+        }
         self.run_k.clear();
-        self.pow.clear();
-        for r in &sk.runs {
+        self.run_k.resize(sk.runs.len(), SegBlocks::NAN);
+        for &(i, base, rest) in &sk.run_plan {
+            let r = &sk.runs[i];
             let node = m2::diag(ks * r.scale, Z);
-            let key = (r.len, r.scale.to_bits());
-            let t = match self.pow.iter().position(|(k, _)| *k == key) {
-                Some(t) => t,
-                None => {
-                    self.pow.push((key, vec![self.segs[r.len]]));
-                    self.pow.len() - 1
-                }
-            };
-            let table = &mut self.pow[t].1;
-            doubling_table(table, &node, r.m).ok_or_else(|| fail("condensed run of bays"))?;
-            let k =
-                run_stiffness(table, &node, r.m).ok_or_else(|| fail("condensed run of bays"))?;
-            self.run_k.push(k);
+            let table = &self.pow[sk.run_table[i]];
+            let k = match base {
+                None => run_stiffness(table, &node, rest),
+                Some(b) => run_stiffness(table, &node, rest)
+                    .and_then(|tail| self.run_k[b].join(&tail, &node)),
+            }
+            .ok_or_else(|| fail("condensed run of bays"))?;
+            self.run_k[i] = k;
         }
         self.kinds.clear();
         for &(a, b) in &sk.kinds {
@@ -687,44 +783,43 @@ impl<'s> Solver<'s> {
     }
 
     /// Left and right Schur complements and the diagonal blocks of the inverse; `None` on a
-    /// negligible pivot.
+    /// negligible pivot. (The blocks are symmetric in exact arithmetic; they are computed
+    /// in full, as the dense reference would, so that the round-off of one plan and of a
+    /// plan of fewer points stay within 1e-12 of each other: `tests/objective.rs`.)
+    #[inline(never)]
     fn eliminate(&mut self) -> Option<()> {
         let n = self.diag.len();
-        let inv = |a: &Mat2| -> Option<Mat2> {
-            // the block LU's pivot rule (1e-13 against the entries)
-            let det = m2::det(a);
-            let l1 = |z: C64| z.re.abs() + z.im.abs();
-            let scale = (l1(a[0][0]) * l1(a[1][1])).max(l1(a[0][1]) * l1(a[1][0]));
-            if !(l1(det) > 1e-13 * scale) || !det.is_finite() {
-                return None;
-            }
-            let r = ONE / det;
-            Some([[a[1][1] * r, -a[0][1] * r], [-a[1][0] * r, a[0][0] * r]])
-        };
-        // U_k (left), stored as inverses; keep U_k itself in g temporarily.
+        // U_k (left) and its inverse; U_k itself kept in g where a solve reads G_kk. Every
+        // pivot is checked, also at the nodes whose G_kk no solve reads (so the dense
+        // fallback is taken exactly when the block elimination is unsafe anywhere).
+        let need = &self.sk.g_needed;
         let mut u = self.diag[0];
         self.g[0] = u;
-        self.uinv[0] = inv(&u)?;
+        let mut ui = inv_pivot(&u)?;
         for k in 1..n {
             let b = &self.sup[k - 1];
-            let t = m2::mul(&self.uinv[k - 1], b);
+            let t = m2::mul(&ui, b);
             self.lprop[k - 1] = t;
-            u = m2::sub(&self.diag[k], &m2::mul(&m2::t(b), &t));
-            self.g[k] = u;
-            self.uinv[k] = inv(&u)?;
+            u = m2::sub(&self.diag[k], &m2::mul(&tr(b), &t));
+            if need[k] {
+                self.g[k] = u;
+            }
+            ui = inv_pivot(&u)?;
         }
-        let mut v = self.diag[n - 1];
-        self.vinv[n - 1] = inv(&v)?;
-        self.g[n - 1] = inv(&self.g[n - 1])?;
+        // G_{n−1,n−1} = U_{n−1}⁻¹
+        self.g[n - 1] = ui;
+        let mut vi = inv_pivot(&self.diag[n - 1])?;
         for k in (0..n - 1).rev() {
             let b = &self.sup[k];
-            let t = m2::mul(&self.vinv[k + 1], &m2::t(b));
+            let t = m2::mul(&vi, &tr(b));
             self.rprop[k + 1] = t;
-            v = m2::sub(&self.diag[k], &m2::mul(b, &t));
-            self.vinv[k] = inv(&v)?;
-            // G_kk = (U_k + V_k − D_k)⁻¹
-            let s = m2::sub(&m2::add(&self.g[k], &v), &self.diag[k]);
-            self.g[k] = inv(&s)?;
+            let v = m2::sub(&self.diag[k], &m2::mul(b, &t));
+            vi = inv_pivot(&v)?;
+            if need[k] {
+                // G_kk = (U_k + V_k − D_k)⁻¹
+                let s = m2::sub(&m2::add(&self.g[k], &v), &self.diag[k]);
+                self.g[k] = inv_pivot(&s)?;
+            }
         }
         Some(())
     }
@@ -869,33 +964,40 @@ impl<'s> Solver<'s> {
     /// (about half of one solve per point over the whole block).
     pub fn receptance_block(&mut self, points: &[usize], out: &mut [Vec<C64>]) -> Result<()> {
         let sk = self.sk;
-        let mut order: Vec<(usize, usize, usize)> = points
-            .iter()
-            .enumerate()
-            .map(|(i, &p)| {
-                let (k, c) = sk.point_nodes(p);
-                (k, k + c - 1, i)
-            })
-            .collect();
+        // (first node, last node, index) by first node, and the last node any point from rank
+        // r on needs, in buffers kept between calls
+        let mut order = std::mem::take(&mut self.order);
+        order.clear();
+        order.extend(points.iter().enumerate().map(|(i, &p)| {
+            let (k, c) = sk.point_nodes(p);
+            (k, k + c - 1, i)
+        }));
         order.sort_unstable();
-        // hi_after[r]: the last node any point from rank r on needs
-        let mut hi_after = vec![0; order.len()];
+        let mut hi_after = std::mem::take(&mut self.hi_after);
+        hi_after.clear();
+        hi_after.resize(order.len(), 0);
         let mut hi = 0;
         for r in (0..order.len()).rev() {
             hi = hi.max(order[r].1);
             hi_after[r] = hi;
         }
+        let mut res = Ok(());
         for r in 0..order.len() {
             let (k, _, i) = order[r];
             let s = points[i];
-            self.solve(s, k, hi_after[r])?;
+            res = self.solve(s, k, hi_after[r]);
+            if res.is_err() {
+                break;
+            }
             for &(_, _, j) in &order[r..] {
                 let v = self.value(points[j], s);
                 out[i][j] = v;
                 out[j][i] = v;
             }
         }
-        Ok(())
+        self.order = order;
+        self.hi_after = hi_after;
+        res
     }
 
     /// Receptance `α(x_at, x_from)`, m/N.

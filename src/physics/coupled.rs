@@ -15,49 +15,13 @@ use crate::physics::track::{Factored, Track, TrackPlan};
 use crate::physics::vehicle::{Mat4, VehicleModel};
 use crate::C64;
 
+pub use crate::physics::small::solve_small;
+
 const Z: C64 = C64 { re: 0.0, im: 0.0 };
 
 /// Track receptances at one frequency: `(α_R, α_o)`, the 4×4 among the wheels and, per
 /// observation point, `α(x_o, x_j)`.
 pub type TrackReceptances = ([[C64; 4]; 4], Vec<[C64; 4]>);
-
-/// Solve `A·x = b` for a small dense complex system by Gaussian elimination with partial
-/// pivoting. `None` when a pivot vanishes (singular) or the result is not finite.
-#[allow(clippy::needless_range_loop)]
-pub fn solve_small<const N: usize>(mut a: [[C64; N]; N], mut b: [C64; N]) -> Option<[C64; N]> {
-    let mag = |z: C64| z.re.abs() + z.im.abs();
-    let scale = a.iter().flatten().fold(0.0_f64, |s, v| s.max(mag(*v)));
-    for col in 0..N {
-        let p = (col..N).max_by(|&i, &j| mag(a[i][col]).total_cmp(&mag(a[j][col])))?;
-        if !(mag(a[p][col]) > 1e-14 * scale) {
-            return None;
-        }
-        a.swap(col, p);
-        b.swap(col, p);
-        let inv = C64::new(1.0, 0.0) / a[col][col];
-        for r in col + 1..N {
-            let f = a[r][col] * inv;
-            if f == Z {
-                continue;
-            }
-            for c in col..N {
-                let v = a[col][c];
-                a[r][c] -= f * v;
-            }
-            let v = b[col];
-            b[r] -= f * v;
-        }
-    }
-    let mut x = [Z; N];
-    for r in (0..N).rev() {
-        let mut s = b[r];
-        for c in r + 1..N {
-            s -= a[r][c] * x[c];
-        }
-        x[r] = s / a[r][r];
-    }
-    x.iter().all(|v| v.is_finite()).then_some(x)
-}
 
 /// The coupled matrix `α_R + A_W + I/K_H` (m/N).
 fn coupled_matrix<const N: usize>(
@@ -246,6 +210,7 @@ impl Coupled {
         Workspace {
             fact: Factored::empty(&self.plan),
             cols: vec![vec![Z; 4 + self.obs_x.len()]; 4 + self.obs_x.len()],
+            points: (0..4 + self.obs_x.len()).collect(),
             fallbacks: 0,
         }
     }
@@ -269,8 +234,7 @@ impl Coupled {
             ws.fallbacks += 1;
         }
         // the symmetric block among wheels and observation points, each pair solved once
-        let points: Vec<usize> = (0..4 + self.obs_x.len()).collect();
-        ws.fact.receptance_block(&points, &mut ws.cols)?;
+        ws.fact.receptance_block(&ws.points, &mut ws.cols)?;
         let m = &ws.cols;
         let ar = std::array::from_fn(|i| std::array::from_fn(|j| m[i][j]));
         let ao = (0..self.obs_x.len())
@@ -368,6 +332,8 @@ pub fn finite_or_err(x: f64, f_hz: f64, what: &'static str) -> Result<f64> {
 pub struct Workspace<'p> {
     fact: Factored<'p>,
     cols: Vec<Vec<C64>>,
+    /// The planned points `0..4 + observation points` (wheels, then observation points).
+    points: Vec<usize>,
     /// Factorisations that fell back to the dense pivoting solver (a negligible block pivot).
     fallbacks: usize,
 }

@@ -11,6 +11,7 @@ pub mod fleet;
 pub mod modal;
 pub mod model;
 pub mod periodic;
+pub mod small;
 pub mod spectra;
 pub mod timedomain;
 pub mod tolerance;

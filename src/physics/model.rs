@@ -8,7 +8,10 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{non_negative, positive, InvalidInput};
-use crate::physics::beam::{euler_segment, timoshenko_segment, BeamSection, Seg4};
+use crate::physics::beam::{
+    euler_blocks, euler_segment, timoshenko_blocks, timoshenko_segment, BeamSection, Seg4,
+    SegBlocks,
+};
 use crate::physics::spectra::Spectrum;
 use crate::C64;
 
@@ -273,6 +276,21 @@ impl Rail {
                 omega,
             ),
             BeamTheory::Timoshenko => timoshenko_segment(&self.section(), l, omega),
+        }
+    }
+
+    /// [`Rail::segment`] as 2×2 blocks (no 4×4 round trip); `None` only exactly at a
+    /// clamped–clamped natural frequency of a Timoshenko segment's pieces (where
+    /// [`Rail::segment`] gives non-finite entries).
+    pub fn segment_blocks(&self, l: f64, omega: f64) -> Option<SegBlocks> {
+        match self.theory {
+            BeamTheory::Euler => Some(euler_blocks(
+                self.complex_bending_stiffness(),
+                self.mass_per_length_kg_per_m,
+                l,
+                omega,
+            )),
+            BeamTheory::Timoshenko => timoshenko_blocks(&self.section(), l, omega),
         }
     }
 

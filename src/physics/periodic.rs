@@ -642,7 +642,7 @@ pub fn semi_infinite_cell_stiffness_doubling(
             "singular cell stiffness",
         )
     };
-    let seg = |l: f64| SegBlocks::from_seg4(&rail.segment(l, omega));
+    let seg = |l: f64| rail.segment_blocks(l, omega).unwrap_or(SegBlocks::NAN);
     let k = bays.len();
     // rail pieces between the cuts and the K sleepers
     let mut pieces: Vec<f64> = Vec::with_capacity(k + 1);

@@ -6,6 +6,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::physics::model::Vehicle;
+use crate::physics::small::solve_small_multi;
 use crate::C64;
 
 /// Number of degrees of freedom.
@@ -18,6 +19,10 @@ pub type Mat10 = SMatrix<f64, NDOF, NDOF>;
 pub type Mat4 = [[C64; 4]; 4];
 
 /// Mass, damping and stiffness of the half vehicle for one payload.
+///
+/// The matrices are the ones [`VehicleModel::new`] assembles; [`VehicleModel::wheelset_receptance`]
+/// uses the same parameters in closed form (kept beside them in `half`), so the fields are
+/// read, not changed, by the rest of the tool.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VehicleModel {
     /// kg, kg·m² (diagonal).
@@ -26,6 +31,25 @@ pub struct VehicleModel {
     pub c: Mat10,
     /// N/m, N·m.
     pub k: Mat10,
+    half: HalfCar,
+}
+
+/// The half vehicle's parameters (every value already halved): masses kg, inertias kg·m²,
+/// primary `k1`, `c1` and secondary `k2`, `c2` per suspension point (N/m, N·s/m), bogie
+/// half distance `lb` and half wheelbase `lw`, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct HalfCar {
+    mc: f64,
+    jc: f64,
+    mt: f64,
+    jt: f64,
+    mw: f64,
+    k1: f64,
+    c1: f64,
+    k2: f64,
+    c2: f64,
+    lb: f64,
+    lw: f64,
 }
 
 impl VehicleModel {
@@ -80,7 +104,20 @@ impl VehicleModel {
                 add(&[(zt, 1.0), (zt + 1, e), (w, -1.0)], k1, c1);
             }
         }
-        Self { m, c, k }
+        let half = HalfCar {
+            mc: diag[0],
+            jc: diag[1],
+            mt: diag[2],
+            jt: diag[3],
+            mw: diag[6],
+            k1,
+            c1,
+            k2,
+            c2,
+            lb,
+            lw,
+        };
+        Self { m, c, k, half }
     }
 
     /// Dynamic stiffness `K + iωC − ω²M` at `omega` rad/s.
@@ -94,28 +131,82 @@ impl VehicleModel {
     }
 
     /// Receptance at the wheelsets `A_W`, m/N: wheelset `i` displacement per unit upward force
-    /// on wheelset `j`, the wheelset block of `(K + iωC − ω²M)⁻¹`. Computed by condensing the
-    /// six body DOFs: `A_W = (D_ww − D_wb D_bb⁻¹ D_bw)⁻¹`.
+    /// on wheelset `j`, the wheelset block of `(K + iωC − ω²M)⁻¹`.
+    ///
+    /// In closed form from the car's symmetry (two equal bogies at `±lb`, wheelsets at
+    /// `±lw` on each): the carbody's bounce and pitch are diagonal and couple only to the
+    /// bogies' bounce, each bogie's pitch couples only to its wheelsets. Condensing the
+    /// carbody, then the bogies, leaves `S = D_w I − K₁² E R Eᵀ` on the wheelsets, whose
+    /// eigenvectors are fixed: all wheelsets in phase (`λ_B = D_w − 2K₁²/(D_tz − 2K₂²/D_cz)`),
+    /// front bogie against rear (`λ_P = D_w − 2K₁²/(D_tz − 2K₂²l_b²/D_cφ)`) and the two
+    /// wheelsets of a bogie against each other (`λ_T = D_w − 2K₁²l_w²/D_tφ`, twice), with
+    /// `K₁,₂ = k₁,₂ + iωc₁,₂`, `D_w = K₁ − ω²M_w`, `D_tz = K₂ + 2K₁ − ω²M_t`,
+    /// `D_tφ = 2K₁l_w² − ω²J_t`, `D_cz = 2K₂ − ω²M_c`, `D_cφ = 2K₂l_b² − ω²J_c`. Then
+    /// `A_W = Σ v vᵀ/λ`: same wheelset `1/(4λ_B) + 1/(4λ_P) + 1/(2λ_T)`, other wheelset of
+    /// the bogie `1/(4λ_B) + 1/(4λ_P) − 1/(2λ_T)`, other bogie `1/(4λ_B) − 1/(4λ_P)`.
+    /// Where a sub-block is singular (an undamped carbody or bogie exactly at its own
+    /// resonance with the rest held) the closed form is not finite and the dense
+    /// condensation answers ([`VehicleModel::wheelset_receptance_dense`]; they agree to
+    /// round-off elsewhere, unit test).
     pub fn wheelset_receptance(&self, omega: f64) -> Option<Mat4> {
-        let d = self.dynamic_stiffness(omega);
-        let dbb: SMatrix<C64, 6, 6> = d.fixed_view::<6, 6>(0, 0).into_owned();
-        let dbw: SMatrix<C64, 6, 4> = d.fixed_view::<6, 4>(0, W0).into_owned();
-        let dwb: SMatrix<C64, 4, 6> = d.fixed_view::<4, 6>(W0, 0).into_owned();
-        let dww: SMatrix<C64, 4, 4> = d.fixed_view::<4, 4>(W0, W0).into_owned();
-        let x = dbb.lu().solve(&dbw)?;
-        let schur = dww - dwb * x;
-        let a = schur.try_inverse()?;
-        let mut out = [[C64::new(0.0, 0.0); 4]; 4];
-        for (i, row) in out.iter_mut().enumerate() {
-            for (j, v) in row.iter_mut().enumerate() {
-                *v = a[(i, j)];
-            }
-        }
+        let h = &self.half;
+        let w2 = omega * omega;
+        let k1 = C64::new(h.k1, omega * h.c1);
+        let k2 = C64::new(h.k2, omega * h.c2);
+        let one = C64::new(1.0, 0.0);
+        let d_w = k1 - w2 * h.mw;
+        let d_tz = k2 + k1 * 2.0 - w2 * h.mt;
+        let d_tp = k1 * (2.0 * h.lw * h.lw) - w2 * h.jt;
+        let d_cz = k2 * 2.0 - w2 * h.mc;
+        let d_cp = k2 * (2.0 * h.lb * h.lb) - w2 * h.jc;
+        let k1sq2 = k1 * k1 * 2.0;
+        let k2sq2 = k2 * k2 * 2.0;
+        let lam_b = d_w - k1sq2 / (d_tz - k2sq2 / d_cz);
+        let lam_p = d_w - k1sq2 / (d_tz - k2sq2 * (h.lb * h.lb) / d_cp);
+        let lam_t = d_w - k1sq2 * (h.lw * h.lw) / d_tp;
+        let (a, p, t) = (one / lam_b * 0.25, one / lam_p * 0.25, one / lam_t * 0.5);
+        let same = a + p + t;
+        let mate = a + p - t;
+        let other = a - p;
+        let out: Mat4 = [
+            [same, mate, other, other],
+            [mate, same, other, other],
+            [other, other, same, mate],
+            [other, other, mate, same],
+        ];
         if out.iter().flatten().all(|v| v.is_finite()) {
             Some(out)
         } else {
-            None
+            self.wheelset_receptance_dense(omega)
         }
+    }
+
+    /// [`VehicleModel::wheelset_receptance`] by dense condensation of the six body DOFs:
+    /// `A_W = (D_ww − D_wb D_bb⁻¹ D_bw)⁻¹` (pivoting elimination, any parameters).
+    pub fn wheelset_receptance_dense(&self, omega: f64) -> Option<Mat4> {
+        // On fixed-size arrays (no allocation): D_bb X = D_bw (6×6, 4 right-hand sides),
+        // then the 4×4 Schur complement inverted by the same pivoting elimination.
+        let w2 = omega * omega;
+        let d = |i: usize, j: usize| {
+            C64::new(self.k[(i, j)] - w2 * self.m[(i, j)], omega * self.c[(i, j)])
+        };
+        let dbb: [[C64; 6]; 6] = std::array::from_fn(|i| std::array::from_fn(|j| d(i, j)));
+        let dbw: [[C64; 4]; 6] = std::array::from_fn(|i| std::array::from_fn(|j| d(i, W0 + j)));
+        let x = solve_small_multi(dbb, dbw)?;
+        let schur: Mat4 = std::array::from_fn(|i| {
+            std::array::from_fn(|j| {
+                let mut s = d(W0 + i, W0 + j);
+                for (r, xr) in x.iter().enumerate() {
+                    s -= d(W0 + i, r) * xr[j];
+                }
+                s
+            })
+        });
+        let one = C64::new(1.0, 0.0);
+        let eye: Mat4 = std::array::from_fn(|i| {
+            std::array::from_fn(|j| if i == j { one } else { C64::new(0.0, 0.0) })
+        });
+        solve_small_multi(schur, eye)
     }
 
     /// Undamped natural frequencies, Hz, ascending, of the body DOFs with the wheelsets held
@@ -206,6 +297,61 @@ mod tests {
                 // Ballpark: carbody bounce ≈ 1.5 Hz, bogie pitch ≈ 14.3 Hz for a metro car.
                 assert!(got[0] > 0.8 && got[0] < 2.0, "{got:?}");
                 assert!((bogie_pitch.sqrt() / (2.0 * PI) - 14.33).abs() < 0.05);
+            }
+        }
+    }
+
+    /// The closed form equals the dense condensation over 500 frequencies 0.1 Hz–5 kHz for
+    /// every load case, damped and undamped, and at the removable singularity of the closed
+    /// form where an undamped carbody is at its own resonance with the bogies held
+    /// (`D_cz = 0` up to the rounding of `ω`: the closed form is then huge in a sub-step, or
+    /// not finite and the dense path answers; both must equal the dense condensation).
+    #[test]
+    fn closed_form_equals_dense_condensation() {
+        let mut checked = 0;
+        for damped in [true, false] {
+            let mut v = Vehicle::default();
+            if !damped {
+                v.primary_damping_n_s_per_m = 0.0;
+                v.secondary_damping_n_s_per_m = 0.0;
+            }
+            for payload in [0.0, 8400.0, 25920.0] {
+                let vm = VehicleModel::new(&v, payload);
+                for i in 0..500 {
+                    let f = 0.1 * (5.0e4_f64).powf(i as f64 / 499.0);
+                    let omega = 2.0 * PI * f;
+                    let (Some(a), Some(b)) = (
+                        vm.wheelset_receptance(omega),
+                        vm.wheelset_receptance_dense(omega),
+                    ) else {
+                        panic!("singular at {f} Hz");
+                    };
+                    let scale = b.iter().flatten().fold(0.0_f64, |m, z| m.max(z.norm()));
+                    for r in 0..4 {
+                        for c in 0..4 {
+                            let d = (a[r][c] - b[r][c]).norm();
+                            assert!(
+                                d <= 1e-9 * b[r][c].norm() + 1e-12 * scale,
+                                "damped {damped} payload {payload} f {f} ({r},{c}): {d:e}"
+                            );
+                        }
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, 3000);
+        // An undamped carbody at 2k₂ = ω²M_c: the closed form divides by (almost) zero there.
+        let mut v = Vehicle::default();
+        v.primary_damping_n_s_per_m = 0.0;
+        v.secondary_damping_n_s_per_m = 0.0;
+        let vm = VehicleModel::new(&v, 0.0);
+        let omega = (v.secondary_stiffness_n_per_m / (v.carbody_mass_kg / 2.0)).sqrt();
+        let a = vm.wheelset_receptance(omega).unwrap();
+        let b = vm.wheelset_receptance_dense(omega).unwrap();
+        for r in 0..4 {
+            for c in 0..4 {
+                assert!((a[r][c] - b[r][c]).norm() <= 1e-12 * b[r][c].norm().max(1e-30));
             }
         }
     }
