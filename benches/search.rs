@@ -29,6 +29,11 @@ fn bench(c: &mut Criterion) {
             black_box(sweep(&ev, &counts, &|| {}).unwrap())
         })
     });
+    // One design (solver and scan; the scan is the objective layer's share, issue 11).
+    let ev = Evaluator::new(&model, &Envelope::default()).unwrap();
+    g.bench_function("evaluate_count_83", |b| {
+        b.iter(|| black_box(ev.evaluate_count(black_box(83)).unwrap()))
+    });
     g.finish();
 }
 

@@ -992,29 +992,36 @@ impl Evaluator {
         t: Vec<[C64; 4]>,
     ) -> Result<PositionResult> {
         let nl = self.loads.len();
-        let tabs = t.iter().map(|r| r.iter().map(|z| z.norm()).sum()).collect();
-        let scan = Scan {
+        let tabs2 = t
+            .iter()
+            .map(|r| r.iter().map(|z| z.norm()).sum::<f64>().powi(2))
+            .collect();
+        let speeds = &self.env.speeds_kmh;
+        let mut scan = Scan {
             ev: self,
             model,
             exact,
             wheel_x,
             t,
-            tabs,
+            tabs2,
+            inputs: Vec::with_capacity(speeds.len()),
+            scratch: RefCell::new(ScanScratch::default()),
         };
-        let speeds = &self.env.speeds_kmh;
         // Grid statistic for every load and speed (exact at the grid points).
         let mut grid = vec![vec![0.0; speeds.len()]; nl];
         let mut combos: Vec<Combo> = Vec::with_capacity(nl * speeds.len());
         let mut bufs = vec![Vec::with_capacity(self.freqs.len()); nl];
-        let mut input = Vec::with_capacity(self.freqs.len());
         for (si, &v_kmh) in speeds.iter().enumerate() {
+            let mut input = Vec::with_capacity(self.freqs.len());
             scan.curves(v_kmh / 3.6, &mut input, &mut bufs)?;
             for (l, row) in grid.iter_mut().enumerate() {
                 let (value, k) = scan.grid_stat(&bufs[l]);
                 row[si] = value;
                 combos.push((l, si, value, k, scan.envelope_max(l, &input)));
             }
+            scan.inputs.push(input);
         }
+        let scan = scan;
         let weights = &self.env.load_weights;
         let (worst, refs) = if weights.is_empty() {
             self.worst_of(&scan, combos, offset)?
@@ -1081,7 +1088,9 @@ impl Evaluator {
                 break;
             }
             let v = speeds[si] / 3.6;
-            if let Some((value, f, r)) = scan.refined(l, v, worst.value, POLISH)? {
+            if let Some((value, f, r)) =
+                scan.refined(l, v, worst.value, POLISH, &scan.inputs[si])?
+            {
                 if value > worst.value {
                     worst.value = value;
                     worst.frequency_hz = f;
@@ -1209,6 +1218,13 @@ type Combo = (usize, usize, f64, usize, f64);
 /// interpolated (Catmull–Rom) between grid points and the phases exact, and then polished
 /// with exact solves by Brent. `(Σ_j |t_j|)²·G_r` bounds the PSD from above for every phase,
 /// which prunes whole grid intervals and whole (load, speed) combinations.
+///
+/// Cost (issue 11): the sub-grid is evaluated run by run (consecutive grid intervals that the
+/// bound keeps), each sub-grid point once, from the interval's cubic coefficients (the
+/// Catmull–Rom polynomial in `u`, Horner) and one phase recurrence along the run (reseeded
+/// exactly every [`RESEED`] steps); `G_r·w` on the grid is computed once per grid speed and
+/// reused by the bound and by the sub-grid points that are grid points; no allocation per
+/// interval (the buffers live in [`ScanScratch`]).
 struct Scan<'a> {
     ev: &'a Evaluator,
     model: &'a Model,
@@ -1218,8 +1234,24 @@ struct Scan<'a> {
     wheel_x: [f64; 4],
     /// `t[k·nl + l]`: transfer row at grid frequency k for load l.
     t: Vec<[C64; 4]>,
-    /// `Σ_j |t_j|` per `t` entry.
-    tabs: Vec<f64>,
+    /// `(Σ_j |t_j|)²` per `t` entry (the comb-free bound without `G_r·w`).
+    tabs2: Vec<f64>,
+    /// `G_r·w` on the grid per grid speed: `inputs[speed index][k]` (filled by
+    /// [`Scan::curves`]).
+    inputs: Vec<Vec<f64>>,
+    /// Reused buffers (the scan is single-threaded per position).
+    scratch: RefCell<ScanScratch>,
+}
+
+/// Buffers of a [`Scan`], reused across (load, speed) scans.
+#[derive(Default)]
+struct ScanScratch {
+    /// `G_r·w` on the grid at a speed off the speed grid.
+    input: Vec<f64>,
+    /// The sub-grid PSD of one run of grid intervals.
+    g: Vec<f64>,
+    /// Per grid point: its envelope bound (with the margin) reaches the value to beat.
+    reach: Vec<bool>,
 }
 
 /// Sub-grid points per comb period.
@@ -1231,6 +1263,54 @@ const BOUND_MARGIN: f64 = 1.5;
 /// refinement between grid speeds polishes the best one only: its bracket is already the
 /// winner's).
 const POLISH: usize = 3;
+/// Steps of a phase recurrence between exact reseeds (rounding drift below 1e-13).
+const RESEED: usize = 64;
+
+/// The Catmull–Rom interpolant of one transfer row on one grid interval as a cubic in
+/// `u ∈ [0, 1]`: `t(u) = a + u·(b + u·(c + u·d))`, per entry. The same polynomial as the
+/// weights `c₀…c₃(u)` of `p₀…p₃` (`t(0) = p₁` exactly, `t(1) = p₂`). Stored as real and
+/// imaginary parts side by side (`[re₀, im₀, re₁, …]`), so the four entries are evaluated
+/// together.
+#[derive(Clone, Copy)]
+struct Cubic {
+    a: [f64; 8],
+    b: [f64; 8],
+    c: [f64; 8],
+    d: [f64; 8],
+}
+
+/// The real and imaginary parts of a transfer row, side by side.
+fn parts(p: &[C64; 4]) -> [f64; 8] {
+    std::array::from_fn(|q| if q % 2 == 0 { p[q / 2].re } else { p[q / 2].im })
+}
+
+impl Cubic {
+    fn new(p0: &[C64; 4], p1: &[C64; 4], p2: &[C64; 4], p3: &[C64; 4]) -> Self {
+        let (p0, p1, p2, p3) = (parts(p0), parts(p1), parts(p2), parts(p3));
+        Self {
+            a: p1,
+            b: std::array::from_fn(|q| (p2[q] - p0[q]) * 0.5),
+            c: std::array::from_fn(|q| p0[q] - p1[q] * 2.5 + p2[q] * 2.0 - p3[q] * 0.5),
+            d: std::array::from_fn(|q| (p1[q] - p2[q]) * 1.5 + (p3[q] - p0[q]) * 0.5),
+        }
+    }
+
+    /// `|Σ_j t_j(u)·p_j|²` with `p₀ = 1` (the leading wheel's phase).
+    #[inline]
+    fn h2(&self, u: f64, p: &[C64; 4]) -> f64 {
+        let mut t = [0.0; 8];
+        for (q, tq) in t.iter_mut().enumerate() {
+            *tq = ((self.d[q] * u + self.c[q]) * u + self.b[q]) * u + self.a[q];
+        }
+        let (mut re, mut im) = (t[0], t[1]);
+        for j in 1..4 {
+            let (tr, ti) = (t[2 * j], t[2 * j + 1]);
+            re += tr * p[j].re - ti * p[j].im;
+            im += tr * p[j].im + ti * p[j].re;
+        }
+        re * re + im * im
+    }
+}
 
 impl Scan<'_> {
     fn nl(&self) -> usize {
@@ -1238,8 +1318,15 @@ impl Scan<'_> {
     }
 
     /// The (weighted) PSD scale `G_r(f, V)·w(f)`.
+    #[inline]
     fn input(&self, f: f64, v: f64) -> f64 {
         self.model.irregularity.temporal_psd(f, v) * self.ev.env.statistic.weight(f)
+    }
+
+    /// `G_r·w` on the grid at speed `v` m/s, into `out`.
+    fn grid_input(&self, v: f64, out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(self.ev.freqs.iter().map(|&f| self.input(f, v)));
     }
 
     fn psd_from_row(&self, row: &[C64; 4], f: f64, v: f64) -> f64 {
@@ -1294,7 +1381,7 @@ impl Scan<'_> {
             input
                 .iter()
                 .enumerate()
-                .map(|(k, g_in)| self.tabs[k * nl + l].powi(2) * g_in)
+                .map(|(k, g_in)| self.tabs2[k * nl + l] * g_in)
                 .fold(0.0, f64::max)
                 * BOUND_MARGIN
         } else {
@@ -1303,32 +1390,13 @@ impl Scan<'_> {
         }
     }
 
-    /// Transfer row at frequency `f` interpolated between grid points (Catmull–Rom on the
-    /// complex entries; exact at grid points).
-    fn interp_row(&self, l: usize, f: f64) -> [C64; 4] {
-        let freqs = &self.ev.freqs;
+    /// The Catmull–Rom cubic of load `l` on grid interval `k` (`k + 1 < freqs.len()`), the
+    /// end rows repeated at the band's ends.
+    fn cubic(&self, l: usize, k: usize) -> Cubic {
         let nl = self.nl();
-        let last = freqs.len() - 1;
-        let df = self.ev.env.df_hz;
-        let x = ((f - freqs[0]) / df).clamp(0.0, last as f64);
-        let k = (x.floor() as usize).min(last.saturating_sub(1));
-        let u = x - k as f64;
-        let at = |i: isize| -> &[C64; 4] {
-            let i = i.clamp(0, last as isize) as usize;
-            &self.t[i * nl + l]
-        };
-        let (p0, p1, p2, p3) = (
-            at(k as isize - 1),
-            at(k as isize),
-            at(k as isize + 1),
-            at(k as isize + 2),
-        );
-        let (u2, u3) = (u * u, u * u * u);
-        let c0 = -0.5 * u3 + u2 - 0.5 * u;
-        let c1 = 1.5 * u3 - 2.5 * u2 + 1.0;
-        let c2 = -1.5 * u3 + 2.0 * u2 + 0.5 * u;
-        let c3 = 0.5 * u3 - 0.5 * u2;
-        std::array::from_fn(|j| p0[j] * c0 + p1[j] * c1 + p2[j] * c2 + p3[j] * c3)
+        let last = self.ev.freqs.len() - 1;
+        let at = |i: usize| &self.t[i.min(last) * nl + l];
+        Cubic::new(at(k.saturating_sub(1)), at(k), at(k + 1), at(k + 2))
     }
 
     /// The sub-grid step for speed `v` m/s: at most the grid step, at least 8 per comb period.
@@ -1338,40 +1406,113 @@ impl Scan<'_> {
         ((self.ev.env.df_hz * COMB_SAMPLES / period).ceil() as usize).clamp(1, 100_000)
     }
 
+    /// The weighted PSD of load `l` at speed `v` m/s on the sub-grid points of the run of grid
+    /// intervals `ka..kb` (`m` sub-steps of `h` Hz per interval), into `g`: the point before
+    /// the run (`freqs[ka] − h`), the points `freqs[k] + h·i` (`k ∈ ka..kb`, `i ∈ 0..m`), the
+    /// grid point `freqs[kb]` and the point after it (`freqs[kb] + h`): `(kb − ka)·m + 3`
+    /// values, `−∞` outside the band. Each point is interpolated on the grid interval it lies
+    /// in (`t` exact at grid points) with exact phases (recurrence, reseeded); `input` is
+    /// `G_r·w` on the grid at `v`.
+    #[allow(clippy::too_many_arguments)]
+    fn run_psd(
+        &self,
+        l: usize,
+        v: f64,
+        (m, h): (usize, f64),
+        (ka, kb): (usize, usize),
+        input: &[f64],
+        step: &[C64; 4],
+        g: &mut Vec<f64>,
+    ) {
+        let freqs = &self.ev.freqs;
+        let nl = self.nl();
+        let last = freqs.len() - 1;
+        let (lo_band, hi_band) = (freqs[0], freqs[last]);
+        let inv_m = 1.0 / m as f64;
+        let f_start = freqs[ka] - h;
+        let mut ph = Phases::with_step(self.dx(), v, f_start, h, *step);
+        let in_band = |f: f64| !(f < lo_band - 1e-12 || f > hi_band + 1e-12);
+        g.clear();
+        // the point before the run: on interval ka − 1 at u = (m − 1)/m
+        let p = ph.next_phases();
+        g.push(if ka > 0 && in_band(f_start) {
+            self.cubic(l, ka - 1).h2((m - 1) as f64 * inv_m, &p) * self.input(f_start, v)
+        } else {
+            f64::NEG_INFINITY
+        });
+        for k in ka..kb {
+            // the grid point itself: the row and `G_r·w` of the grid
+            let p = ph.next_phases();
+            let row = &self.t[k * nl + l];
+            let hh = row[0] + row[1] * p[1] + row[2] * p[2] + row[3] * p[3];
+            g.push(hh.norm_sqr() * input[k]);
+            let cubic = self.cubic(l, k);
+            for i in 1..m {
+                let p = ph.next_phases();
+                let f = freqs[k] + h * i as f64;
+                g.push(cubic.h2(i as f64 * inv_m, &p) * self.input(f, v));
+            }
+        }
+        // the grid point kb and the point after it (on interval kb, or past the band)
+        let p = ph.next_phases();
+        let row = &self.t[kb * nl + l];
+        let hh = row[0] + row[1] * p[1] + row[2] * p[2] + row[3] * p[3];
+        g.push(hh.norm_sqr() * input[kb]);
+        let p = ph.next_phases();
+        let f = freqs[kb] + h;
+        g.push(if !in_band(f) {
+            f64::NEG_INFINITY
+        } else if kb < last {
+            self.cubic(l, kb).h2(inv_m, &p) * self.input(f, v)
+        } else {
+            let hh = row[0] + row[1] * p[1] + row[2] * p[2] + row[3] * p[3];
+            hh.norm_sqr() * self.input(f, v)
+        });
+    }
+
+    /// The phase step `e^{i2πh(x_j − x_1)/V}` of the sub-grid step `h` at speed `v` m/s.
+    fn phase_step(&self, v: f64, h: f64) -> [C64; 4] {
+        Phases::step_of(self.dx(), v, h)
+    }
+
     /// The refined statistic of (load `l`, speed `v` m/s), skipping grid intervals whose
-    /// bound cannot beat `beat`. `None` when nothing could.
+    /// bound cannot beat `beat`. `None` when nothing could. `input` is `G_r·w` on the grid
+    /// at `v`.
     fn refined(
         &self,
         l: usize,
         v: f64,
         beat: f64,
         polish: usize,
+        input: &[f64],
     ) -> Result<Option<(f64, f64, Vec<Refinement>)>> {
         if !self.ev.env.statistic.is_peak() {
-            return Ok(Some(self.band_statistic(l, v)));
+            return Ok(Some(self.band_statistic(l, v, input)));
         }
-        let maxima = self.sub_grid_maxima(l, v, beat);
+        let maxima = self.sub_grid_maxima(l, v, beat, input);
         self.polish_maxima(l, v, maxima, polish)
     }
 
     /// A band statistic (band rms, one-third-octave maximum) of (load `l`, speed `v`) on the
     /// comb-resolving sub-grid: `(value, frequency of the largest PSD, no refinements)`.
-    fn band_statistic(&self, l: usize, v: f64) -> (f64, f64, Vec<Refinement>) {
+    fn band_statistic(&self, l: usize, v: f64, input: &[f64]) -> (f64, f64, Vec<Refinement>) {
         let stat = self.ev.env.statistic;
         let freqs = &self.ev.freqs;
+        let nf = freqs.len();
         let m = self.sub_steps(v);
-        let df = self.ev.env.df_hz;
-        // Band statistic on the comb-resolving sub-grid.
-        let mut fs = Vec::with_capacity((freqs.len() - 1) * m + 1);
-        let mut gs = Vec::with_capacity(fs.capacity());
-        for (k, &f0) in freqs.iter().enumerate() {
-            let steps = if k + 1 == freqs.len() { 1 } else { m };
-            for i in 0..steps {
-                let f = f0 + df * i as f64 / m as f64;
-                fs.push(f);
-                gs.push(self.psd_from_row(&self.interp_row(l, f), f, v));
-            }
+        let h = self.ev.env.df_hz / m as f64;
+        // Band statistic on the comb-resolving sub-grid: the whole band as one run, without
+        // the points before and after it.
+        let step = self.phase_step(v, h);
+        let mut run = std::mem::take(&mut self.scratch.borrow_mut().g);
+        self.run_psd(l, v, (m, h), (0, nf - 1), input, &step, &mut run);
+        let gs: Vec<f64> = run[1..run.len() - 1].to_vec();
+        self.scratch.borrow_mut().g = run;
+        let mut fs = Vec::with_capacity(gs.len());
+        for &f0 in &freqs[..nf - 1] {
+            fs.extend((0..m).map(|i| f0 + h * i as f64));
         }
+        fs.push(freqs[nf - 1]);
         let kmax = (0..gs.len())
             .max_by(|&a, &b| gs[a].total_cmp(&gs[b]))
             .unwrap_or(0);
@@ -1387,57 +1528,59 @@ impl Scan<'_> {
 
     /// The local maxima `(value, f)` of the PSD of (load `l`, speed `v`) on the sub-grid finer
     /// than the wheel-phase comb, over the grid intervals whose comb-free bound can beat
-    /// `beat` (branch and bound).
-    fn sub_grid_maxima(&self, l: usize, v: f64, beat: f64) -> Vec<(f64, f64)> {
+    /// `beat` (branch and bound). `input` is `G_r·w` on the grid at `v`.
+    fn sub_grid_maxima(&self, l: usize, v: f64, beat: f64, input: &[f64]) -> Vec<(f64, f64)> {
         let freqs = &self.ev.freqs;
+        let nf = freqs.len();
         let nl = self.nl();
         let m = self.sub_steps(v);
         let df = self.ev.env.df_hz;
-        // Envelope bound per grid point.
-        let bound: Vec<f64> = freqs
-            .iter()
-            .enumerate()
-            .map(|(k, &f)| self.tabs[k * nl + l].powi(2) * self.input(f, v))
-            .collect();
-        let (lo_band, hi_band) = (freqs[0], freqs[freqs.len() - 1]);
         let h = df / m as f64;
+        // Envelope bound of grid interval k: its grid points and their neighbours, times
+        // BOUND_MARGIN; the interval is skipped when the bound is below `beat`. The margin
+        // is monotonic, so `max_j(x_j)·margin < beat` exactly when every `x_j·margin < beat`
+        // (NaN bounds ignored, as `f64::max` does, and 0 the floor of the max).
+        let floor_kept = beat.is_nan() || beat <= 0.0;
+        let mut reach = std::mem::take(&mut self.scratch.borrow_mut().reach);
+        reach.clear();
+        reach.extend((0..nf).map(|j| self.tabs2[j * nl + l] * input[j] * BOUND_MARGIN >= beat));
+        let kept = |k: usize| {
+            floor_kept
+                || reach[k.saturating_sub(1)..(k + 3).min(nf)]
+                    .iter()
+                    .any(|&r| r)
+        };
+        let step = self.phase_step(v, h);
+        let mut g = std::mem::take(&mut self.scratch.borrow_mut().g);
         let mut maxima: Vec<(f64, f64)> = Vec::new(); // (value, f) of sub-grid local maxima
-        for k in 0..freqs.len() - 1 {
-            let b = bound[k.saturating_sub(1)..(k + 3).min(freqs.len())]
-                .iter()
-                .fold(0.0, |a: f64, &x| a.max(x))
-                * BOUND_MARGIN;
-            if b < beat {
+        let n_int = nf - 1;
+        let mut k = 0;
+        while k < n_int {
+            if !kept(k) {
+                k += 1;
                 continue;
             }
-            // sub-grid points i = −1..=m+1 around the interval; maxima accepted at
-            // i ∈ [0, m) (and i = m in the last interval), so boundaries count once
-            let mi = m as isize;
-            let mut ph = Phases::new(self.dx(), v, freqs[k] - h, h);
-            let g: Vec<f64> = (-1..=mi + 1)
-                .map(|i| {
-                    let p = ph.next_phases();
-                    let f = freqs[k] + h * i as f64;
-                    if f < lo_band - 1e-12 || f > hi_band + 1e-12 {
-                        f64::NEG_INFINITY
-                    } else {
-                        let t = self.interp_row(l, f);
-                        let hh = t[0] + t[1] * p[1] + t[2] * p[2] + t[3] * p[3];
-                        hh.norm_sqr() * self.input(f, v)
+            let ka = k;
+            while k < n_int && kept(k) {
+                k += 1;
+            }
+            self.run_psd(l, v, (m, h), (ka, k), input, &step, &mut g);
+            // interval kk's sub-grid points i = −1..=m+1 are g[(kk − ka)·m + i + 1]; maxima
+            // accepted at i ∈ [0, m) (and i = m in the last interval), so boundaries count once
+            for (r, (kk, &f0)) in freqs.iter().enumerate().take(k).skip(ka).enumerate() {
+                let base = r * m;
+                let top = if kk + 2 == nf { m } else { m - 1 };
+                for i in 0..=top {
+                    let (a, b, c) = (g[base + i], g[base + i + 1], g[base + i + 2]);
+                    if b >= a && b > c {
+                        maxima.push((b, f0 + df * i as f64 / m as f64));
                     }
-                })
-                .collect();
-            let last_interval = k + 2 == freqs.len();
-            for i in 0..=mi {
-                if i == mi && !last_interval {
-                    break;
-                }
-                let (a, b, c) = (g[i as usize], g[i as usize + 1], g[i as usize + 2]);
-                if b >= a && b > c {
-                    maxima.push((b, freqs[k] + df * i as f64 / m as f64));
                 }
             }
         }
+        let mut scratch = self.scratch.borrow_mut();
+        scratch.g = g;
+        scratch.reach = reach;
         maxima
     }
 
@@ -1508,9 +1651,12 @@ impl Scan<'_> {
 
     /// The refined statistic of load `l` at speed `v_kmh` (0 if nothing beats `beat`).
     fn refined_at_speed(&self, l: usize, v_kmh: f64, beat: f64) -> Result<(f64, f64)> {
-        Ok(self
-            .refined(l, v_kmh / 3.6, beat, 1)?
-            .map_or((0.0, f64::NAN), |(v, f, _)| (v, f)))
+        let v = v_kmh / 3.6;
+        let mut input = std::mem::take(&mut self.scratch.borrow_mut().input);
+        self.grid_input(v, &mut input);
+        let out = self.refined(l, v, beat, 1, &input);
+        self.scratch.borrow_mut().input = input;
+        Ok(out?.map_or((0.0, f64::NAN), |(v, f, _)| (v, f)))
     }
 
     /// Refine the worst speed of load `l` in `[lo, hi]` km/h.
@@ -1526,21 +1672,33 @@ impl Scan<'_> {
         }
         // Prune against a fraction of the current worst: the cost must see values below it.
         let beat = 0.25 * current;
+        let seen = RefCell::new(Vec::new());
         let problem = NegSpeed {
             scan: self,
             l,
             beat,
             scale: 1.0 / current.max(f64::MIN_POSITIVE),
+            seen: &seen,
         };
         let (v, val, r) = brent_max(problem, lo, hi, 1e-3, "speed_kmh")?;
-        let (_, f) = self.refined_at_speed(l, v, beat)?;
+        // The best speed was evaluated by Brent: its frequency is already known.
+        let known = seen
+            .borrow()
+            .iter()
+            .find(|(s, _)| s.to_bits() == v.to_bits())
+            .map(|&(_, out)| out);
+        let (_, f) = match known {
+            Some(out) => out,
+            None => self.refined_at_speed(l, v, beat)?,
+        };
         Ok(Some((val, v, f, r)))
     }
 }
 
 /// Wheel phase factors `e^{iω(x_j − x_1)/V}` along `f₀ + i·h`, i = 0, 1, …, by complex
 /// recurrence (one multiplication per wheel per step instead of a sine and a cosine),
-/// reseeded exactly every 64 steps so the rounding drift stays below 1e-13.
+/// reseeded exactly every [`RESEED`] steps so the rounding drift stays below 1e-13. The
+/// leading wheel's factor is 1 exactly (`x_1 − x_1 = 0`) and is never computed.
 struct Phases {
     dx: [f64; 4],
     v: f64,
@@ -1553,7 +1711,20 @@ struct Phases {
 
 impl Phases {
     fn new(dx: [f64; 4], v: f64, f0: f64, h: f64) -> Self {
-        let step = dx.map(|d| C64::from_polar(1.0, 2.0 * PI * h * d / v));
+        Self::with_step(dx, v, f0, h, Self::step_of(dx, v, h))
+    }
+
+    /// The step factors `e^{i2πh·dx_j/V}` (the first one 1).
+    fn step_of(dx: [f64; 4], v: f64, h: f64) -> [C64; 4] {
+        let mut step = [C64::new(1.0, 0.0); 4];
+        for j in 1..4 {
+            step[j] = C64::from_polar(1.0, 2.0 * PI * h * dx[j] / v);
+        }
+        step
+    }
+
+    /// With the step factors of [`Phases::step_of`]`(dx, v, h)` already computed.
+    fn with_step(dx: [f64; 4], v: f64, f0: f64, h: f64, step: [C64; 4]) -> Self {
         Self {
             dx,
             v,
@@ -1566,13 +1737,16 @@ impl Phases {
     }
 
     /// Phases at `f₀ + i·h`, then advance `i`.
+    #[inline]
     fn next_phases(&mut self) -> [C64; 4] {
-        if self.i.is_multiple_of(64) {
+        if self.i.is_multiple_of(RESEED) {
             let omega = 2.0 * PI * (self.f0 + self.h * self.i as f64);
-            self.cur = self.dx.map(|d| C64::from_polar(1.0, omega * d / self.v));
+            for j in 1..4 {
+                self.cur[j] = C64::from_polar(1.0, omega * self.dx[j] / self.v);
+            }
         }
         let p = self.cur;
-        for j in 0..4 {
+        for j in 1..4 {
             self.cur[j] *= self.step[j];
         }
         self.i += 1;
@@ -1600,13 +1774,17 @@ struct NegSpeed<'s, 'a> {
     l: usize,
     beat: f64,
     scale: f64,
+    /// Every speed evaluated, km/h, with its `(value, frequency)`.
+    seen: &'s RefCell<Vec<(f64, (f64, f64))>>,
 }
 
 impl CostFunction for NegSpeed<'_, '_> {
     type Param = f64;
     type Output = f64;
     fn cost(&self, v: &f64) -> std::result::Result<f64, argmin::core::Error> {
-        Ok(-self.scan.refined_at_speed(self.l, *v, self.beat)?.0 * self.scale)
+        let out = self.scan.refined_at_speed(self.l, *v, self.beat)?;
+        self.seen.borrow_mut().push((*v, out));
+        Ok(-out.0 * self.scale)
     }
 }
 
