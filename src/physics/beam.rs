@@ -320,14 +320,27 @@ pub(crate) mod m2 {
     /// Inverse, or `None` when the determinant is negligible against the entries or not finite.
     #[inline]
     pub fn inv(a: &Mat2) -> Option<Mat2> {
+        inv_tol(a, 1e-15)
+    }
+
+    /// Inverse, or `None` when `|det|` is below `rel` times the larger product of entries
+    /// (`|a₀₀a₁₁|`, `|a₀₁a₁₀|`, in the 1-norm of each complex entry) or not finite.
+    #[inline(always)]
+    pub fn inv_tol(a: &Mat2, rel: f64) -> Option<Mat2> {
         let d = det(a);
         let l1 = |z: C64| z.re.abs() + z.im.abs();
         let scale = (l1(a[0][0]) * l1(a[1][1])).max(l1(a[0][1]) * l1(a[1][0]));
-        if !(l1(d) > 1e-15 * scale) || !d.is_finite() {
+        if !(l1(d) > rel * scale) || !d.is_finite() {
             return None;
         }
         let r = CONE / d;
         Some([[a[1][1] * r, -a[0][1] * r], [-a[1][0] * r, a[0][0] * r]])
+    }
+
+    /// `aᵀ`.
+    #[inline]
+    pub fn t(a: &Mat2) -> Mat2 {
+        [[a[0][0], a[1][0]], [a[0][1], a[1][1]]]
     }
 
     /// Largest entry magnitude.

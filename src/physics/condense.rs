@@ -574,24 +574,11 @@ fn add2(a: &[C64; 2], b: &[C64; 2]) -> [C64; 2] {
     [a[0] + b[0], a[1] + b[1]]
 }
 
-/// `aᵀ`.
-#[inline(always)]
-fn tr(a: &Mat2) -> Mat2 {
-    [[a[0][0], a[1][0]], [a[0][1], a[1][1]]]
-}
-
 /// Inverse with the block LU's pivot rule: `None` when the determinant is below 1e-13 of the
 /// entries' products, or not finite.
 #[inline(always)]
 fn inv_pivot(a: &Mat2) -> Option<Mat2> {
-    let det = m2::det(a);
-    let l1 = |z: C64| z.re.abs() + z.im.abs();
-    let scale = (l1(a[0][0]) * l1(a[1][1])).max(l1(a[0][1]) * l1(a[1][0]));
-    if !(l1(det) > 1e-13 * scale) || !det.is_finite() {
-        return None;
-    }
-    let r = ONE / det;
-    Some([[a[1][1] * r, -a[0][1] * r], [-a[1][0] * r, a[0][0] * r]])
+    m2::inv_tol(a, 1e-13)
 }
 
 fn numerical(omega: f64, what: &'static str, detail: &str) -> Error {
@@ -800,7 +787,7 @@ impl<'s> Solver<'s> {
             let b = &self.sup[k - 1];
             let t = m2::mul(&ui, b);
             self.lprop[k - 1] = t;
-            u = m2::sub(&self.diag[k], &m2::mul(&tr(b), &t));
+            u = m2::sub(&self.diag[k], &m2::mul(&m2::t(b), &t));
             if need[k] {
                 self.g[k] = u;
             }
@@ -811,7 +798,7 @@ impl<'s> Solver<'s> {
         let mut vi = inv_pivot(&self.diag[n - 1])?;
         for k in (0..n - 1).rev() {
             let b = &self.sup[k];
-            let t = m2::mul(&vi, &tr(b));
+            let t = m2::mul(&vi, &m2::t(b));
             self.rprop[k + 1] = t;
             let v = m2::sub(&self.diag[k], &m2::mul(b, &t));
             vi = inv_pivot(&v)?;
