@@ -774,6 +774,7 @@ impl<'s> Solver<'s> {
     /// in full, as the dense reference would, so that the round-off of one plan and of a
     /// plan of fewer points stay within 1e-12 of each other: `tests/objective.rs`.)
     #[inline(never)]
+    #[allow(clippy::needless_range_loop)]
     fn eliminate(&mut self) -> Option<()> {
         let n = self.diag.len();
         // U_k (left) and its inverse; U_k itself kept in g where a solve reads G_kk. Every

@@ -342,9 +342,11 @@ mod tests {
         }
         assert_eq!(checked, 3000);
         // An undamped carbody at 2k₂ = ω²M_c: the closed form divides by (almost) zero there.
-        let mut v = Vehicle::default();
-        v.primary_damping_n_s_per_m = 0.0;
-        v.secondary_damping_n_s_per_m = 0.0;
+        let v = Vehicle {
+            primary_damping_n_s_per_m: 0.0,
+            secondary_damping_n_s_per_m: 0.0,
+            ..Vehicle::default()
+        };
         let vm = VehicleModel::new(&v, 0.0);
         let omega = (v.secondary_stiffness_n_per_m / (v.carbody_mass_kg / 2.0)).sqrt();
         let a = vm.wheelset_receptance(omega).unwrap();
