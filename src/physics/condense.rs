@@ -778,8 +778,10 @@ impl<'s> Solver<'s> {
     fn eliminate(&mut self) -> Option<()> {
         let n = self.diag.len();
         // U_k (left) and its inverse; U_k itself kept in g where a solve reads G_kk. Every
-        // pivot is checked, also at the nodes whose G_kk no solve reads (so the dense
-        // fallback is taken exactly when the block elimination is unsafe anywhere).
+        // pivot of both sweeps is checked, at every node. `G_kk = (U_k + V_k − D_k)⁻¹` is
+        // formed (and its pivot checked) only where a solve reads it: with every sweep pivot
+        // regular, `det(U_k + V_k − D_k)` is `det A` over the determinants of the two
+        // sub-chains beside node k, so it vanishes with `A` at every k alike.
         let need = &self.sk.g_needed;
         let mut u = self.diag[0];
         self.g[0] = u;
