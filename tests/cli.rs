@@ -1,18 +1,7 @@
 //! The `sleeper` binary end to end: contracts (flags, CSV headers) and bad input.
 
-use std::process::Command;
-
-fn sleeper(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_sleeper"))
-        .args(args)
-        .output()
-        .expect("run sleeper");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::sleeper;
 
 fn tmp_file(name: &str, text: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("sleeper-cli-{}", std::process::id()));

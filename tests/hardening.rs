@@ -1,8 +1,10 @@
 //! No wrong answer with exit 0 (issue 12): each input below used to give a number that looked
 //! right, exit 0; each is now refused with the key, the rule and the value, or computed right.
 
+mod common;
+use common::sleeper;
+
 use std::path::PathBuf;
-use std::process::Command;
 
 use sleeper_spacing::design::objective::{track_resonance, Envelope, Evaluator};
 use sleeper_spacing::design::search::DesignVariable;
@@ -14,19 +16,6 @@ fn scratch(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-/// `sleeper args…` → (exit code, stdout, stderr).
-fn sleeper(args: &[&str]) -> (i32, String, String) {
-    let o = Command::new(env!("CARGO_BIN_EXE_sleeper"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        o.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
 }
 
 /// Exit 2, nothing on stdout, one line on stderr naming every `needles` item.

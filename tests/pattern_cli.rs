@@ -2,19 +2,8 @@
 //! the existing output untouched without `--pattern`, and bad input (exit 2 naming the flag,
 //! the rule and the value; nothing on stdout, no file written).
 
-use std::process::Command;
-
-fn sleeper(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_sleeper"))
-        .args(args)
-        .output()
-        .expect("run sleeper");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::sleeper;
 
 fn tmp_dir(tag: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("sleeper-pattern-{tag}-{}", std::process::id()));

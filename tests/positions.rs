@@ -2,6 +2,9 @@
 //! one plan, one factorisation per frequency, against a plan per position (the old path);
 //! positions along the track; the automatic choice of the layout; bad input for the keys.
 
+mod common;
+use common::sleeper;
+
 use sleeper_spacing::design::objective::{
     Envelope, Evaluator, PositionLayout, PositionStat, DEFAULT_TRACK_SPAN_M, TRACK_END_CLEARANCE_M,
 };
@@ -9,7 +12,6 @@ use sleeper_spacing::physics::coupled::{Coupled, MultiCoupled};
 use sleeper_spacing::physics::model::{Layout, Model, Perturbation};
 use sleeper_spacing::physics::track::{perturbed_track, Track};
 use std::f64::consts::PI;
-use std::process::Command;
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / a.abs().max(b.abs()).max(f64::MIN_POSITIVE)
@@ -433,18 +435,6 @@ fn bad_keys_are_named() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("envelope.track_span_m"), "{e}");
-}
-
-fn sleeper(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_sleeper"))
-        .args(args)
-        .output()
-        .expect("run sleeper");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 /// `sweep --track-positions N --track-span M`: bad values exit 2 naming the flag (or the study

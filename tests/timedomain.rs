@@ -1,6 +1,9 @@
 //! Time-domain model (issue 13, MODEL.md §8) against closed forms and against the frequency
 //! model where they must agree. Each test prints what it measured (`--nocapture`).
 
+mod common;
+use common::sleeper;
+
 use sleeper_spacing::physics::coupled::Coupled;
 use sleeper_spacing::physics::model::{LoadCase, Model};
 use sleeper_spacing::physics::timedomain::irregularity::Profile;
@@ -413,18 +416,6 @@ fn loss_factors_are_refused() {
     });
     let e = SupportDynamics::from_model(&m).unwrap_err().to_string();
     assert!(e.contains("support.layer.loss_factor"), "{e}");
-}
-
-fn sleeper(args: &[&str]) -> (i32, String, String) {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_sleeper"))
-        .args(args)
-        .output()
-        .expect("run sleeper");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 /// Bad input through the binary: exit 2, one line naming the flag, nothing on stdout,
