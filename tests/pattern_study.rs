@@ -5,9 +5,8 @@
 //! end with resume from the cached pattern cases.
 
 mod common;
-use common::tree;
+use common::{inode, run_study, scratch, tree};
 
-use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use sleeper_spacing::design::objective::{Envelope, Evaluator};
@@ -120,7 +119,7 @@ fn bad_entries_name_the_key() {
 
 #[test]
 fn bad_entry_through_the_cli_is_exit_2() {
-    let dir = scratch("bad");
+    let dir = scratch("pst", "bad");
     let p = dir.join("bad.toml");
     std::fs::write(
         &p,
@@ -236,29 +235,6 @@ starts = 1
 max_iters = 8
 "#;
 
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("sleeper-pst-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn run(study: &Path, out: &Path) {
-    let o = Command::new(env!("CARGO_BIN_EXE_sleeper"))
-        .arg("run")
-        .arg(study)
-        .arg("--out")
-        .arg(out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-}
-
-fn inode(p: &Path) -> u64 {
-    use std::os::unix::fs::MetadataExt;
-    std::fs::metadata(p).unwrap().ino()
-}
-
 /// A tiny pattern study end to end: the best uniform count (top 1) searched with
 /// alternating bays; the case in the results, the section in the report, the positions CSV
 /// (its positions those of the result, its bays summing to L); a resumed run after the report
@@ -266,11 +242,11 @@ fn inode(p: &Path) -> u64 {
 /// deleted pattern case is recomputed to the same bytes.
 #[test]
 fn tiny_pattern_study_end_to_end_and_resume() {
-    let dir = scratch("tiny");
+    let dir = scratch("pst", "tiny");
     let study = dir.join("pat-tiny.toml");
     std::fs::write(&study, TINY).unwrap();
     let out = dir.join("out");
-    run(&study, &out);
+    run_study(&study, &out);
     let sd = out.join("pat-tiny");
     let r: StudyResults =
         serde_json::from_slice(&std::fs::read(sd.join("results.json")).unwrap()).unwrap();
@@ -317,14 +293,14 @@ fn tiny_pattern_study_end_to_end_and_resume() {
     for f in ["report.md", "results.json", csv_name.as_str()] {
         std::fs::remove_file(sd.join(f)).unwrap();
     }
-    run(&study, &out);
+    run_study(&study, &out);
     assert_eq!(inode(&case), ino, "cached pattern case was rewritten");
     assert!(tree(&out) == first, "resumed run differs");
 
     // a deleted pattern case is searched again, to the same bytes
     std::fs::remove_file(&case).unwrap();
     std::fs::remove_file(sd.join("report.md")).unwrap();
-    run(&study, &out);
+    run_study(&study, &out);
     assert_ne!(inode(&case), ino);
     assert!(tree(&out) == first, "recomputed run differs");
 }

@@ -5,7 +5,7 @@
 //! models is `tests/timedomain.rs`'s and is not repeated here.
 
 mod common;
-use common::tree;
+use common::{inode, run_study, scratch, tree};
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -85,7 +85,7 @@ fn bad_values_name_the_key() {
 
 #[test]
 fn bad_key_through_the_cli_is_exit_2() {
-    let dir = scratch("bad");
+    let dir = scratch("vtd", "bad");
     let p = dir.join("bad.toml");
     std::fs::write(&p, "[verify]\ntime_domain = { top = 0 }\n").unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_sleeper"))
@@ -195,40 +195,17 @@ sleepers = [83]
 time_domain = { top = 1, realisations = 1, duration_s = 0.3, seed = 7 }
 "#;
 
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("sleeper-vtd-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn run(study: &Path, out: &Path) {
-    let o = Command::new(env!("CARGO_BIN_EXE_sleeper"))
-        .arg("run")
-        .arg(study)
-        .arg("--out")
-        .arg(out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-}
-
-fn inode(p: &Path) -> u64 {
-    use std::os::unix::fs::MetadataExt;
-    std::fs::metadata(p).unwrap().ino()
-}
-
 /// A tiny study end to end: the best and the worst count simulated at their worst speed and
 /// load, in the results, the report and the CSV; a resumed run after the report is deleted
 /// reuses the cached time-domain cases (same files, not rewritten) and gives the same bytes;
 /// a deleted case is recomputed to the same bytes.
 #[test]
 fn tiny_study_end_to_end_and_resume() {
-    let dir = scratch("tiny");
+    let dir = scratch("vtd", "tiny");
     let study = dir.join("td-tiny.toml");
     std::fs::write(&study, TINY).unwrap();
     let out = dir.join("out");
-    run(&study, &out);
+    run_study(&study, &out);
     let sd = out.join("td-tiny");
     let r: StudyResults =
         serde_json::from_slice(&std::fs::read(sd.join("results.json")).unwrap()).unwrap();
@@ -280,7 +257,7 @@ fn tiny_study_end_to_end_and_resume() {
     for f in ["report.md", "results.json", "tables/time_domain.csv"] {
         std::fs::remove_file(sd.join(f)).unwrap();
     }
-    run(&study, &out);
+    run_study(&study, &out);
     assert_eq!(
         cases.iter().map(|p| inode(p)).collect::<Vec<_>>(),
         inodes,
@@ -291,7 +268,7 @@ fn tiny_study_end_to_end_and_resume() {
     // a deleted time-domain case is simulated again, to the same bytes
     std::fs::remove_file(&cases[1]).unwrap();
     std::fs::remove_file(sd.join("report.md")).unwrap();
-    run(&study, &out);
+    run_study(&study, &out);
     assert_ne!(inode(&cases[1]), inodes[1]);
     assert!(tree(&out) == first, "recomputed run differs");
 
@@ -300,7 +277,7 @@ fn tiny_study_end_to_end_and_resume() {
         .unwrap()
         .replace("seed = 7", "seed = 8");
     std::fs::write(&study, other).unwrap();
-    run(&study, &out);
+    run_study(&study, &out);
     let r2: StudyResults =
         serde_json::from_slice(&std::fs::read(sd.join("results.json")).unwrap()).unwrap();
     let c2 = &r2.lines[0].time_domain.as_ref().unwrap().rows[0].check;

@@ -38,3 +38,29 @@ pub fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
     walk(dir, dir, &mut out);
     out
 }
+
+/// A fresh, empty scratch directory `sleeper-<tag>-<pid>-<name>` under the system temp dir.
+pub fn scratch(tag: &str, name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sleeper-{tag}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `sleeper run STUDY --out OUT`, which must succeed.
+pub fn run_study(study: &Path, out: &Path) {
+    let o = Command::new(env!("CARGO_BIN_EXE_sleeper"))
+        .arg("run")
+        .arg(study)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// The inode of a file (to tell a reused file from a rewritten one).
+pub fn inode(p: &Path) -> u64 {
+    use std::os::unix::fs::MetadataExt;
+    std::fs::metadata(p).unwrap().ino()
+}
