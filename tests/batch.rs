@@ -1,7 +1,7 @@
 //! Batch runs: kill-and-resume and shard/merge give byte-identical results.
 
 mod common;
-use common::tree;
+use common::{run_study, tree};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -39,19 +39,6 @@ fn sleeper() -> Command {
     Command::new(env!("CARGO_BIN_EXE_sleeper"))
 }
 
-fn run(study: &Path, out: &Path, extra: &[&str]) -> String {
-    let o = sleeper()
-        .arg("run")
-        .arg(study)
-        .arg("--out")
-        .arg(out)
-        .args(extra)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
 fn assert_same(a: &Path, b: &Path) {
     let (ta, tb) = (tree(a), tree(b));
     let ka: Vec<_> = ta.keys().collect();
@@ -86,7 +73,7 @@ fn killed_run_resumes_to_identical_results() {
     let study = base.join("study.toml");
     std::fs::write(&study, STUDY).unwrap();
     let plain = base.join("plain");
-    let out1 = run(&study, &plain, &[]);
+    let out1 = run_study(&study, &plain, &[]);
     assert!(out1.contains("24 computed"), "{out1}");
     assert!(plain.join("batch-check/report.md").is_file());
     assert!(plain.join("batch-check/study.resolved.json").is_file());
@@ -115,12 +102,12 @@ fn killed_run_resumes_to_identical_results() {
         !resumed.join("batch-check/report.md").exists(),
         "no report from a partial run"
     );
-    let out2 = run(&study, &resumed, &[]);
+    let out2 = run_study(&study, &resumed, &[]);
     assert!(out2.contains(&format!("{done} reused")), "{out2}");
     assert_same(&plain, &resumed);
     // a changed study does not reuse the old cases
     std::fs::write(&study, STUDY.replace("[40, 60, 80]", "[40, 80]")).unwrap();
-    let out3 = run(&study, &resumed, &[]);
+    let out3 = run_study(&study, &resumed, &[]);
     assert!(
         out3.contains("12 reused"),
         "only the unchanged line type is reused: {out3}"
@@ -134,11 +121,11 @@ fn shards_merge_to_one_run() {
     let study = base.join("study.toml");
     std::fs::write(&study, STUDY).unwrap();
     let plain = base.join("plain");
-    run(&study, &plain, &["--threads", "2"]);
+    run_study(&study, &plain, &["--threads", "2"]);
     let mut froms = Vec::new();
     for k in 0..3 {
         let d = base.join(format!("shard-{k}"));
-        let out = run(
+        let out = run_study(
             &study,
             &d,
             &["--shard", &format!("{k}/3"), "--threads", "1"],

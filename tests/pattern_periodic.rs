@@ -4,6 +4,9 @@
 //! a long damped patterned rail with simply supported ends, and the one-bay stiffness of
 //! `semi_infinite_stiffness` for K = 1.
 
+mod common;
+use common::max_rel;
+
 use sleeper_spacing::design::pattern::{
     bays_from_cell, layout_from_steps, positions_from_bays, PatternSpec,
 };
@@ -13,19 +16,7 @@ use sleeper_spacing::physics::periodic::{
     super_cell_ends, PeriodicEnds,
 };
 use sleeper_spacing::physics::track::Track;
-use sleeper_spacing::C64;
 use std::f64::consts::PI;
-
-fn max_rel(a: &[[C64; 2]; 2], b: &[[C64; 2]; 2]) -> f64 {
-    let s = b.iter().flatten().fold(0.0_f64, |s, z| s.max(z.norm()));
-    let mut e = 0.0_f64;
-    for i in 0..2 {
-        for j in 0..2 {
-            e = e.max((a[i][j] - b[i][j]).norm() / s);
-        }
-    }
-    e
-}
 
 fn damped(loss: f64) -> Rail {
     Rail {

@@ -246,7 +246,7 @@ fn tiny_pattern_study_end_to_end_and_resume() {
     let study = dir.join("pat-tiny.toml");
     std::fs::write(&study, TINY).unwrap();
     let out = dir.join("out");
-    run_study(&study, &out);
+    run_study(&study, &out, &[]);
     let sd = out.join("pat-tiny");
     let r: StudyResults =
         serde_json::from_slice(&std::fs::read(sd.join("results.json")).unwrap()).unwrap();
@@ -293,14 +293,14 @@ fn tiny_pattern_study_end_to_end_and_resume() {
     for f in ["report.md", "results.json", csv_name.as_str()] {
         std::fs::remove_file(sd.join(f)).unwrap();
     }
-    run_study(&study, &out);
+    run_study(&study, &out, &[]);
     assert_eq!(inode(&case), ino, "cached pattern case was rewritten");
     assert!(tree(&out) == first, "resumed run differs");
 
     // a deleted pattern case is searched again, to the same bytes
     std::fs::remove_file(&case).unwrap();
     std::fs::remove_file(sd.join("report.md")).unwrap();
-    run_study(&study, &out);
+    run_study(&study, &out, &[]);
     assert_ne!(inode(&case), ino);
     assert!(tree(&out) == first, "recomputed run differs");
 }

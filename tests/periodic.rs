@@ -1,13 +1,15 @@
 //! Infinite periodic track (issue 5, item 3): Floquet waves of one bay, semi-infinite periodic
 //! ends, the propagation constant.
 
+mod common;
+use common::max_rel;
+
 use sleeper_spacing::physics::model::{BeamTheory, Ends, Layout, Model, Rail, Support};
 use sleeper_spacing::physics::periodic::{
     mirror, pinned_propagation_constant, propagation_constant, propagation_constants,
     semi_infinite_stiffness, semi_infinite_stiffness_doubling,
 };
 use sleeper_spacing::physics::track::Track;
-use sleeper_spacing::C64;
 use std::f64::consts::PI;
 
 const A: f64 = 0.6;
@@ -30,17 +32,6 @@ fn track(rail: &Rail, n: usize, ends: Ends) -> Track {
         ..Model::default()
     };
     Track::from_model(&m)
-}
-
-fn max_rel(a: &[[C64; 2]; 2], b: &[[C64; 2]; 2]) -> f64 {
-    let s = b.iter().flatten().fold(0.0_f64, |s, z| s.max(z.norm()));
-    let mut e = 0.0_f64;
-    for i in 0..2 {
-        for j in 0..2 {
-            e = e.max((a[i][j] - b[i][j]).norm() / s);
-        }
-    }
-    e
 }
 
 /// The Floquet semi-infinite stiffness equals the independent doubling construction (a chain

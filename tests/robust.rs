@@ -1,6 +1,9 @@
 //! The robust objective (issue 10): tolerance samples with common random numbers, the fleet
 //! envelope, and their statistics, each against an independent computation.
 
+mod common;
+use common::{run_study, tree};
+
 use sleeper_spacing::design::objective::{Envelope, Evaluator, SampleStat};
 use sleeper_spacing::design::robust::{prob_within, quantile, Objective, Robust};
 use sleeper_spacing::design::search::sweep;
@@ -300,19 +303,8 @@ paper_note = false
     )
     .unwrap();
     let sleeper = || Command::new(env!("CARGO_BIN_EXE_sleeper"));
-    let run = |out: &Path, extra: &[&str]| {
-        let o = sleeper()
-            .arg("run")
-            .arg(&study)
-            .arg("--out")
-            .arg(out)
-            .args(extra)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    };
     let plain = base.join("plain");
-    run(&plain, &["--threads", "2"]);
+    run_study(&study, &plain, &["--threads", "2"]);
     let mut cmd = sleeper();
     cmd.arg("merge")
         .arg(&study)
@@ -320,35 +312,22 @@ paper_note = false
         .arg(base.join("merged"));
     for k in 0..2 {
         let d = base.join(format!("shard-{k}"));
-        run(&d, &["--shard", &format!("{k}/2"), "--threads", "1"]);
+        run_study(
+            &study,
+            &d,
+            &["--shard", &format!("{k}/2"), "--threads", "1"],
+        );
         cmd.arg("--from").arg(&d);
     }
     let o = cmd.output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let files = |d: &Path| -> Vec<(String, Vec<u8>)> {
-        let mut v = Vec::new();
-        let mut stack = vec![d.to_path_buf()];
-        while let Some(p) = stack.pop() {
-            for e in std::fs::read_dir(&p).unwrap() {
-                let p = e.unwrap().path();
-                if p.is_dir() {
-                    stack.push(p);
-                } else {
-                    let rel = p.strip_prefix(d).unwrap().display().to_string();
-                    v.push((rel, std::fs::read(&p).unwrap()));
-                }
-            }
-        }
-        v.sort();
-        v
-    };
-    let (a, b) = (files(&plain), files(&base.join("merged")));
+    let (a, b) = (tree(&plain), tree(&base.join("merged")));
     assert_eq!(
-        a.iter().map(|x| &x.0).collect::<Vec<_>>(),
-        b.iter().map(|x| &x.0).collect::<Vec<_>>()
+        a.iter().map(|x| x.0).collect::<Vec<_>>(),
+        b.iter().map(|x| x.0).collect::<Vec<_>>()
     );
     for (x, y) in a.iter().zip(&b) {
-        assert!(x.1 == y.1, "{} differs", x.0);
+        assert!(x.1 == y.1, "{} differs", x.0.display());
     }
     let report = std::fs::read_to_string(plain.join("robust-check/report.md")).unwrap();
     assert!(report.contains("Robust objective"), "{report}");

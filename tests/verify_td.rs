@@ -205,7 +205,7 @@ fn tiny_study_end_to_end_and_resume() {
     let study = dir.join("td-tiny.toml");
     std::fs::write(&study, TINY).unwrap();
     let out = dir.join("out");
-    run_study(&study, &out);
+    run_study(&study, &out, &[]);
     let sd = out.join("td-tiny");
     let r: StudyResults =
         serde_json::from_slice(&std::fs::read(sd.join("results.json")).unwrap()).unwrap();
@@ -257,7 +257,7 @@ fn tiny_study_end_to_end_and_resume() {
     for f in ["report.md", "results.json", "tables/time_domain.csv"] {
         std::fs::remove_file(sd.join(f)).unwrap();
     }
-    run_study(&study, &out);
+    run_study(&study, &out, &[]);
     assert_eq!(
         cases.iter().map(|p| inode(p)).collect::<Vec<_>>(),
         inodes,
@@ -268,7 +268,7 @@ fn tiny_study_end_to_end_and_resume() {
     // a deleted time-domain case is simulated again, to the same bytes
     std::fs::remove_file(&cases[1]).unwrap();
     std::fs::remove_file(sd.join("report.md")).unwrap();
-    run_study(&study, &out);
+    run_study(&study, &out, &[]);
     assert_ne!(inode(&cases[1]), inodes[1]);
     assert!(tree(&out) == first, "recomputed run differs");
 
@@ -277,7 +277,7 @@ fn tiny_study_end_to_end_and_resume() {
         .unwrap()
         .replace("seed = 7", "seed = 8");
     std::fs::write(&study, other).unwrap();
-    run_study(&study, &out);
+    run_study(&study, &out, &[]);
     let r2: StudyResults =
         serde_json::from_slice(&std::fs::read(sd.join("results.json")).unwrap()).unwrap();
     let c2 = &r2.lines[0].time_domain.as_ref().unwrap().rows[0].check;

@@ -6,6 +6,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use sleeper_spacing::C64;
+
 /// Run the `sleeper` binary with `args`: `(exit code, stdout, stderr)` (code −1 if killed).
 pub fn sleeper(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_sleeper"))
@@ -47,20 +49,34 @@ pub fn scratch(tag: &str, name: &str) -> PathBuf {
     d
 }
 
-/// `sleeper run STUDY --out OUT`, which must succeed.
-pub fn run_study(study: &Path, out: &Path) {
+/// `sleeper run STUDY --out OUT EXTRA…`, which must succeed: its stdout.
+pub fn run_study(study: &Path, out: &Path, extra: &[&str]) -> String {
     let o = Command::new(env!("CARGO_BIN_EXE_sleeper"))
         .arg("run")
         .arg(study)
         .arg("--out")
         .arg(out)
+        .args(extra)
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
 /// The inode of a file (to tell a reused file from a rewritten one).
 pub fn inode(p: &Path) -> u64 {
     use std::os::unix::fs::MetadataExt;
     std::fs::metadata(p).unwrap().ino()
+}
+
+/// Largest entry difference of two 2×2 complex blocks relative to `b`'s largest entry.
+pub fn max_rel(a: &[[C64; 2]; 2], b: &[[C64; 2]; 2]) -> f64 {
+    let s = b.iter().flatten().fold(0.0_f64, |s, z| s.max(z.norm()));
+    let mut e = 0.0_f64;
+    for i in 0..2 {
+        for j in 0..2 {
+            e = e.max((a[i][j] - b[i][j]).norm() / s);
+        }
+    }
+    e
 }
