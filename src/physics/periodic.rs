@@ -316,24 +316,28 @@ pub fn semi_infinite_stiffness(
     let ks = support.dynamic_stiffness(omega);
     let d = scaling(&section, spacing);
     let t = scaled(&bay_transfer(&section, ks, spacing, offset, omega), &d);
-    let unscale = |k: &Mat2| -> Mat2 {
-        // K = D_f⁻¹ K̃ D_u, D_u = (d0, d1), D_f = (d2, d3)
-        let mut o = *k;
-        for (r, row) in o.iter_mut().enumerate() {
-            for (c, v) in row.iter_mut().enumerate() {
-                *v *= d[c] / d[r + 2];
-            }
-        }
-        o
-    };
-    if let Ok((_, left)) = split(&t, omega) {
-        if let Some(k) = stiffness_from_subspace(&t, left) {
-            if residual(&t, &k) <= RESIDUAL_TOL {
-                return Ok(unscale(&k));
-            }
+    match floquet_stiffness(&t, &d, omega) {
+        Some(k) => Ok(k),
+        None => semi_infinite_stiffness_doubling(rail, support, spacing, offset, omega),
+    }
+}
+
+/// The semi-infinite stiffness from a (bay or super-cell) transfer matrix `t` scaled by `d`
+/// ([`scaling`]): the decaying Floquet subspace, accepted when its residual is within
+/// [`RESIDUAL_TOL`], unscaled (`K = D_f⁻¹ K̃ D_u`, `D_u = (d0, d1)`, `D_f = (d2, d3)`).
+/// `None` when the split or the residual check fails (the caller falls back to doubling).
+fn floquet_stiffness(t: &Mat4, d: &[f64; 4], omega: f64) -> Option<Mat2> {
+    let (_, left) = split(t, omega).ok()?;
+    let mut k = stiffness_from_subspace(t, left)?;
+    if !(residual(t, &k) <= RESIDUAL_TOL) {
+        return None;
+    }
+    for (r, row) in k.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            *v *= d[c] / d[r + 2];
         }
     }
-    semi_infinite_stiffness_doubling(rail, support, spacing, offset, omega)
+    Some(k)
 }
 
 /// The same stiffness as [`semi_infinite_stiffness`] by doubling: a chain of `2ⁿ` bays,
@@ -606,20 +610,10 @@ pub fn semi_infinite_cell_stiffness(
     let period: f64 = bays.iter().sum();
     let d = scaling(&section, period);
     let t = scaled(&cell_transfer(&section, ks, bays, offset, omega), &d);
-    if let Ok((_, left)) = split(&t, omega) {
-        if let Some(k) = stiffness_from_subspace(&t, left) {
-            if residual(&t, &k) <= RESIDUAL_TOL {
-                let mut o = k;
-                for (r, row) in o.iter_mut().enumerate() {
-                    for (c, v) in row.iter_mut().enumerate() {
-                        *v *= d[c] / d[r + 2];
-                    }
-                }
-                return Ok(o);
-            }
-        }
+    match floquet_stiffness(&t, &d, omega) {
+        Some(k) => Ok(k),
+        None => semi_infinite_cell_stiffness_doubling(rail, support, bays, offset, omega),
     }
-    semi_infinite_cell_stiffness_doubling(rail, support, bays, offset, omega)
 }
 
 /// [`semi_infinite_cell_stiffness`] by doubling: one super-cell as a segment (its rail pieces
