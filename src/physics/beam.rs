@@ -377,15 +377,6 @@ impl SegBlocks {
         }
     };
 
-    pub fn from_seg4(k: &Seg4) -> Self {
-        let b = |r: usize, c: usize| [[k[r][c], k[r][c + 1]], [k[r + 1][c], k[r + 1][c + 1]]];
-        Self {
-            k11: b(0, 0),
-            k12: b(0, 2),
-            k22: b(2, 2),
-        }
-    }
-
     pub fn to_seg4(&self) -> Seg4 {
         let mut k = [[CZ; 4]; 4];
         for a in 0..2 {

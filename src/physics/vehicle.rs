@@ -186,10 +186,8 @@ impl VehicleModel {
     pub fn wheelset_receptance_dense(&self, omega: f64) -> Option<Mat4> {
         // On fixed-size arrays (no allocation): D_bb X = D_bw (6×6, 4 right-hand sides),
         // then the 4×4 Schur complement inverted by the same pivoting elimination.
-        let w2 = omega * omega;
-        let d = |i: usize, j: usize| {
-            C64::new(self.k[(i, j)] - w2 * self.m[(i, j)], omega * self.c[(i, j)])
-        };
+        let dm = self.dynamic_stiffness(omega);
+        let d = |i: usize, j: usize| dm[(i, j)];
         let dbb: [[C64; 6]; 6] = std::array::from_fn(|i| std::array::from_fn(|j| d(i, j)));
         let dbw: [[C64; 4]; 6] = std::array::from_fn(|i| std::array::from_fn(|j| d(i, W0 + j)));
         let x = solve_small_multi(dbb, dbw)?;
