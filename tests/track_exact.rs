@@ -1,5 +1,7 @@
 //! The exact track receptance against closed forms and independent methods (MODEL.md §7).
 
+mod common;
+
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use sleeper_spacing::physics::modal::ModalPlan;
@@ -224,48 +226,14 @@ proptest! {
 /// is near the smooth value of the receptance (see the bound below).
 #[test]
 fn dense_fallback_is_used_and_correct() {
-    use sleeper_spacing::physics::beam::euler_segment;
     let track = paper_track(83);
     let model = Model {
         layout: Layout::new(50.0, 83),
         ..Model::default()
     };
-    let x_s1 = model.layout.sleeper_positions()[0];
-    let x_p = 0.5 * x_s1;
+    let x_p = 0.5 * model.layout.sleeper_positions()[0];
     let plan = track.plan(&[x_p]).unwrap();
-    let ei = C64::new(model.rail.bending_stiffness(), 0.0);
-    let m = model.rail.mass_per_length_kg_per_m;
-    // det of the leading block over (θ0, w1, θ1): segments [0, x_p], [x_p, x_s1], w0 = 0.
-    let det = |omega: f64| -> f64 {
-        let k1 = euler_segment(ei, m, x_p, omega);
-        let k2 = euler_segment(ei, m, x_s1 - x_p, omega);
-        let a = [
-            [k1[1][1], k1[1][2], k1[1][3]],
-            [k1[2][1], k1[2][2] + k2[0][0], k1[2][3] + k2[0][1]],
-            [k1[3][1], k1[3][2] + k2[1][0], k1[3][3] + k2[1][1]],
-        ];
-        let d = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
-            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
-            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
-        d.re
-    };
-    let w0 = (3.9266 / x_s1).powi(2) * (model.rail.bending_stiffness() / m).sqrt();
-    let (mut lo, mut hi) = (0.9 * w0, 1.1 * w0);
-    assert!(
-        det(lo).signum() != det(hi).signum(),
-        "no sign change around {w0}"
-    );
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if mid <= lo || mid >= hi {
-            break;
-        }
-        if det(mid).signum() == det(lo).signum() {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
+    let (lo, hi, w0) = common::leading_block_root(&model, x_p);
     // One of the two floats around the root leaves a negligible pivot.
     let mut hit = None;
     for omega in [lo, hi] {
@@ -316,40 +284,14 @@ fn dense_fallback_is_used_and_correct() {
 #[test]
 #[ignore = "block LU inaccurate next to a near-singular pivot (solver work, issue 12)"]
 fn block_lu_next_to_a_near_singular_pivot() {
-    use sleeper_spacing::physics::beam::euler_segment;
     let model = Model {
         layout: Layout::new(50.0, 83),
         ..Model::default()
     };
     let track = Track::from_model(&model);
-    let x_s1 = model.layout.sleeper_positions()[0];
-    let x_p = 0.5 * x_s1;
+    let x_p = 0.5 * model.layout.sleeper_positions()[0];
     let plan = track.plan(&[x_p]).unwrap();
-    let ei = C64::new(model.rail.bending_stiffness(), 0.0);
-    let m = model.rail.mass_per_length_kg_per_m;
-    let det = |omega: f64| -> f64 {
-        let k1 = euler_segment(ei, m, x_p, omega);
-        let k2 = euler_segment(ei, m, x_s1 - x_p, omega);
-        let a = [
-            [k1[1][1], k1[1][2], k1[1][3]],
-            [k1[2][1], k1[2][2] + k2[0][0], k1[2][3] + k2[0][1]],
-            [k1[3][1], k1[3][2] + k2[1][0], k1[3][3] + k2[1][1]],
-        ];
-        (a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
-            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
-            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]))
-            .re
-    };
-    let w0 = (3.9266 / x_s1).powi(2) * (model.rail.bending_stiffness() / m).sqrt();
-    let (mut lo, mut hi) = (0.9 * w0, 1.1 * w0);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if det(mid).signum() == det(lo).signum() {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
+    let (lo, _, _) = common::leading_block_root(&model, x_p);
     // The receptance is smooth here (no resonance of the whole track): 1e-5 away both
     // solvers agree (4e-8); closer, each must stay within 1e-4 of that (the true change is
     // ~3e-5 per 1e-5 relative change of ω, measured from 1e-5 to 1e-3).

@@ -49,8 +49,9 @@ use std::f64::consts::PI;
 
 use crate::error::{Error, InvalidInput, Result};
 use crate::physics::coupled::{speed_transfer, Coupled};
+use crate::physics::lanes::W;
 use crate::physics::model::{Layout, Model};
-use crate::physics::track::{par_frequencies, Factored, Track};
+use crate::physics::track::{par_frequencies, FactoredLanes, Track};
 use crate::C64;
 
 /// The constant of EN 15461 Formula 1, dB: `10·lg e = 4.3429…` rounded as the standard
@@ -557,16 +558,23 @@ pub fn en15461_track_at(
         .map(|(f, _)| f)
         .collect();
     let a2 = par_frequencies(&freqs, |chunk| {
-        let mut fact = Factored::empty(&plan);
-        let mut cols = vec![vec![Z; points.len()]];
-        chunk
-            .iter()
-            .map(|&f| {
-                fact.refactor(2.0 * PI * f)?;
-                fact.receptances(&[0], &targets, &mut cols)?;
-                Ok(cols[0].iter().map(|z| z.norm_sqr()).collect::<Vec<f64>>())
-            })
-            .collect()
+        // lane groups of W frequencies (the bits of one at a time)
+        let mut fact = FactoredLanes::empty(&plan);
+        let mut cols = vec![vec![vec![Z; points.len()]]; W];
+        let mut omegas = Vec::with_capacity(W);
+        let mut out = Vec::with_capacity(chunk.len());
+        for g in chunk.chunks(W) {
+            omegas.clear();
+            omegas.extend(g.iter().map(|&f| 2.0 * PI * f));
+            fact.refactor(&omegas)?;
+            fact.receptances(&[0], &targets, &mut cols)?;
+            out.extend(
+                cols[..g.len()]
+                    .iter()
+                    .map(|c| c[0].iter().map(|z| z.norm_sqr()).collect::<Vec<f64>>()),
+            );
+        }
+        Ok(out)
     })?;
     let mut next = a2.into_iter();
     en15461_from_fn(distances_m, opts, |_, out| {
@@ -882,13 +890,12 @@ fn uniform_grid(lo: f64, hi: f64, df: f64, min_steps: usize) -> Vec<f64> {
 /// Transfer rows `(t(X1), t(X2))` at each frequency of `freqs`.
 fn transfer_rows(coupled: &Coupled, freqs: &[f64]) -> Result<Vec<([C64; 4], [C64; 4])>> {
     let mut ws = coupled.workspace();
-    freqs
-        .iter()
-        .map(|&f| {
-            let t = coupled.transfers(&mut ws, 2.0 * PI * f, None)?;
-            Ok((t[0][0], t[0][1]))
-        })
-        .collect()
+    let mut out = Vec::with_capacity(freqs.len());
+    coupled.for_each_transfers(&mut ws, freqs, |_, _, t| {
+        out.push((t[0][0], t[0][1]));
+        Ok(())
+    })?;
+    Ok(out)
 }
 
 /// Band mean squares of the rail displacement at X1 and X2, m², for one speed: trapezoid

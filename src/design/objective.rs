@@ -22,6 +22,7 @@ use crate::physics::coupled::Coupled;
 use crate::physics::coupled::MultiCoupled;
 use crate::physics::coupled::MultiWorkspace;
 use crate::physics::coupled::Workspace;
+use crate::physics::lanes::W;
 use crate::physics::model::{LoadCase, Model};
 use crate::physics::track::Track;
 use crate::physics::vehicle::{Mat4, VehicleModel};
@@ -920,11 +921,15 @@ impl Evaluator {
         let mut t: Vec<Vec<[C64; 4]>> = (0..np)
             .map(|_| Vec::with_capacity(self.freqs.len() * nl))
             .collect();
-        for (k, &f) in self.freqs.iter().enumerate() {
-            let omega = 2.0 * PI * f;
-            mc.factor(&mut ws, omega)?;
+        // the grid in lane groups of W frequencies (the same bits as one at a time)
+        let mut omegas = Vec::with_capacity(W);
+        for (g, fs) in self.freqs.chunks(W).enumerate() {
+            omegas.clear();
+            omegas.extend(fs.iter().map(|&f| 2.0 * PI * f));
+            mc.factor_lanes(&mut ws, &omegas)?;
+            let a_w = &self.a_w[g * W..g * W + fs.len()];
             for (p, tp) in t.iter_mut().enumerate() {
-                mc.position_transfers(&mut ws, omega, p, &self.a_w[k], tp)?;
+                mc.position_transfers_lanes(&mut ws, p, a_w, tp)?;
             }
         }
         let ws = RefCell::new(ws);

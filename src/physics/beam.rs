@@ -71,6 +71,7 @@
 //!   segment with `max Re(√r)·l > 2` is split into `2ᵏ` equal pieces and the pieces are joined
 //!   by `k` exact doublings (condensing the middle node), which is well conditioned.
 
+use crate::physics::lanes::Cx;
 use crate::C64;
 
 /// 4×4 complex segment stiffness, row-major over `(w₁, θ₁, w₂, θ₂)`.
@@ -265,13 +266,22 @@ const CONE: C64 = C64 { re: 1.0, im: 0.0 };
 
 /// Small dense helpers shared by [`crate::physics::beam`], [`crate::physics::periodic`] and [`crate::physics::track`].
 pub(crate) mod m2 {
-    use super::{Mat2, CONE, CZ};
+    use super::Mat2;
+    use crate::physics::lanes::Cx;
     use crate::C64;
 
-    pub const ZERO: Mat2 = [[CZ, CZ], [CZ, CZ]];
+    /// A 2×2 block of [`Cx`] numbers (one frequency: [`Mat2`]).
+    pub type M2<T> = [[T; 2]; 2];
 
-    #[inline]
-    pub fn mul(a: &Mat2, b: &Mat2) -> Mat2 {
+    pub const ZERO: Mat2 = [[C64::ZERO, C64::ZERO], [C64::ZERO, C64::ZERO]];
+
+    #[inline(always)]
+    pub fn zero<T: Cx>() -> M2<T> {
+        [[T::ZERO, T::ZERO], [T::ZERO, T::ZERO]]
+    }
+
+    #[inline(always)]
+    pub fn mul<T: Cx>(a: &M2<T>, b: &M2<T>) -> M2<T> {
         [
             [
                 a[0][0] * b[0][0] + a[0][1] * b[1][0],
@@ -284,24 +294,24 @@ pub(crate) mod m2 {
         ]
     }
 
-    #[inline]
-    pub fn add(a: &Mat2, b: &Mat2) -> Mat2 {
+    #[inline(always)]
+    pub fn add<T: Cx>(a: &M2<T>, b: &M2<T>) -> M2<T> {
         [
             [a[0][0] + b[0][0], a[0][1] + b[0][1]],
             [a[1][0] + b[1][0], a[1][1] + b[1][1]],
         ]
     }
 
-    #[inline]
-    pub fn sub(a: &Mat2, b: &Mat2) -> Mat2 {
+    #[inline(always)]
+    pub fn sub<T: Cx>(a: &M2<T>, b: &M2<T>) -> M2<T> {
         [
             [a[0][0] - b[0][0], a[0][1] - b[0][1]],
             [a[1][0] - b[1][0], a[1][1] - b[1][1]],
         ]
     }
 
-    #[inline]
-    pub fn neg(a: &Mat2) -> Mat2 {
+    #[inline(always)]
+    pub fn neg<T: Cx>(a: &M2<T>) -> M2<T> {
         [[-a[0][0], -a[0][1]], [-a[1][0], -a[1][1]]]
     }
 
@@ -312,8 +322,8 @@ pub(crate) mod m2 {
         [[a[0][0], o], [o, a[1][1]]]
     }
 
-    #[inline]
-    pub fn det(a: &Mat2) -> C64 {
+    #[inline(always)]
+    pub fn det<T: Cx>(a: &M2<T>) -> T {
         a[0][0] * a[1][1] - a[0][1] * a[1][0]
     }
 
@@ -324,22 +334,21 @@ pub(crate) mod m2 {
     }
 
     /// Inverse, or `None` when `|det|` is below `rel` times the larger product of entries
-    /// (`|a₀₀a₁₁|`, `|a₀₁a₁₀|`, in the 1-norm of each complex entry) or not finite.
+    /// (`|a₀₀a₁₁|`, `|a₀₁a₁₀|`, in the 1-norm of each complex entry) or not finite (in any
+    /// lane, for lanes).
     #[inline(always)]
-    pub fn inv_tol(a: &Mat2, rel: f64) -> Option<Mat2> {
+    pub fn inv_tol<T: Cx>(a: &M2<T>, rel: f64) -> Option<M2<T>> {
         let d = det(a);
-        let l1 = |z: C64| z.re.abs() + z.im.abs();
-        let scale = (l1(a[0][0]) * l1(a[1][1])).max(l1(a[0][1]) * l1(a[1][0]));
-        if !(l1(d) > rel * scale) || !d.is_finite() {
+        if !T::pivot_ok(d, a[0][0], a[1][1], a[0][1], a[1][0], rel) {
             return None;
         }
-        let r = CONE / d;
+        let r = d.recip();
         Some([[a[1][1] * r, -a[0][1] * r], [-a[1][0] * r, a[0][0] * r]])
     }
 
     /// `aᵀ`.
-    #[inline]
-    pub fn t(a: &Mat2) -> Mat2 {
+    #[inline(always)]
+    pub fn t<T: Cx>(a: &M2<T>) -> M2<T> {
         [[a[0][0], a[1][0]], [a[0][1], a[1][1]]]
     }
 
@@ -349,18 +358,19 @@ pub(crate) mod m2 {
         a.iter().flatten().fold(0.0_f64, |s, z| s.max(z.norm()))
     }
 
-    pub fn diag(a: C64, b: C64) -> Mat2 {
-        [[a, CZ], [CZ, b]]
+    #[inline(always)]
+    pub fn diag<T: Cx>(a: T, b: T) -> M2<T> {
+        [[a, T::ZERO], [T::ZERO, b]]
     }
 }
 
 /// A segment stiffness as 2×2 blocks: `K = [[k11, k12], [k12ᵀ, k22]]` over
 /// `((w₁, θ₁), (w₂, θ₂))`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SegBlocks {
-    pub k11: Mat2,
-    pub k12: Mat2,
-    pub k22: Mat2,
+pub struct SegBlocks<T: Cx = C64> {
+    pub k11: m2::M2<T>,
+    pub k12: m2::M2<T>,
+    pub k22: m2::M2<T>,
 }
 
 impl SegBlocks {
@@ -389,12 +399,15 @@ impl SegBlocks {
         }
         k
     }
+}
 
+impl<T: Cx> SegBlocks<T> {
     /// Join `self` (left) and `right` at a shared node carrying an extra stiffness `node`
     /// (e.g. a support spring on `w`), condensing that node: the exact stiffness of the
     /// combined segment. `None` when the condensed node block is singular (the combined
     /// segment clamped at both ends resonates there with no motion of its ends).
-    pub fn join(&self, right: &SegBlocks, node: &Mat2) -> Option<SegBlocks> {
+    #[inline(always)]
+    pub fn join(&self, right: &Self, node: &m2::M2<T>) -> Option<Self> {
         // Every diagonal block is symmetric (reciprocity), so is the middle node's `S` and
         // so are the condensed diagonal blocks: only their upper triangles are computed.
         let (a, c, n) = (&self.k22, &right.k11, node);
@@ -403,12 +416,10 @@ impl SegBlocks {
         let s11 = a[1][1] + c[1][1] + n[1][1];
         // S⁻¹ with m2::inv's rule (negligible or non-finite determinant: None)
         let det = s00 * s11 - s01 * s01;
-        let l1 = |z: C64| z.re.abs() + z.im.abs();
-        let o = l1(s01);
-        if !(l1(det) > 1e-15 * (l1(s00) * l1(s11)).max(o * o)) || !det.is_finite() {
+        if !T::pivot_ok(det, s00, s11, s01, s01, 1e-15) {
             return None;
         }
-        let r = CONE / det;
+        let r = det.recip();
         let (i00, i01, i11) = (s11 * r, -s01 * r, s00 * r);
         let b1 = &self.k12;
         let b2 = &right.k12;

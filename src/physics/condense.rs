@@ -67,19 +67,55 @@
 //! then costs only the nodes between them, independent of the rail length.
 
 use crate::error::{Error, Result};
+use crate::physics::beam::m2::M2;
 use crate::physics::beam::{m2, Mat2, SegBlocks};
+use crate::physics::lanes::{Cx, CL, W};
 use crate::physics::model::{Rail, Support};
 use crate::physics::periodic::{
     cell_end_stiffnesses, mirror, semi_infinite_stiffness, PeriodicEnds,
 };
 use crate::C64;
 
+/// Define `fn $name(args) -> R { body }` over `#[inline(always)]` lane kernels so that it
+/// runs compiled for AVX-512F or AVX2 when the running CPU has them (checked at run time,
+/// [`crate::physics::lanes::isa`]), else for the baseline (SSE2): three copies of the body, each with every kernel inlined
+/// into it. The lane kernels perform the same IEEE operations in every instruction set (no
+/// fused multiply–add: Rust never contracts), so the result is the same bits on every CPU;
+/// only the width of the vectors changes.
+macro_rules! widest {
+    ($(#[$m:meta])* fn $name:ident($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty $body:block) => {
+        $(#[$m])*
+        fn $name($($arg: $ty),*) -> $ret {
+            #[inline(always)]
+            fn body($($arg: $ty),*) -> $ret $body
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx512f")]
+                fn avx512($($arg: $ty),*) -> $ret {
+                    body($($arg),*)
+                }
+                #[target_feature(enable = "avx2")]
+                fn avx2($($arg: $ty),*) -> $ret {
+                    body($($arg),*)
+                }
+                match crate::physics::lanes::isa() {
+                    // SAFETY: `isa()` returns Avx512 only when the running CPU has AVX-512F.
+                    crate::physics::lanes::Isa::Avx512 => return unsafe { avx512($($arg),*) },
+                    // SAFETY: `isa()` returns Avx2 only when the running CPU has AVX2.
+                    crate::physics::lanes::Isa::Avx2 => return unsafe { avx2($($arg),*) },
+                    crate::physics::lanes::Isa::Baseline => {}
+                }
+            }
+            body($($arg),*)
+        }
+    };
+}
+
 /// Tolerance below which two node positions are merged, m. Points are not merged into nodes
 /// by it: the solver keeps every point at its exact position (this module).
 pub const NODE_MERGE_TOL_M: f64 = 1e-9;
 
 const Z: C64 = C64 { re: 0.0, im: 0.0 };
-const ONE: C64 = C64 { re: 1.0, im: 0.0 };
 
 /// A point closer than this to a node (or to another point) is taken on it, m. The error of
 /// doing so is `|∂α/∂x|·1e-14 m`, about 1e-13 of `|α|` (round-off); the in-span formulas are
@@ -132,28 +168,29 @@ pub fn apply_ends(
     support: &Support,
     omega: f64,
 ) -> Result<()> {
-    let n = diag.len();
-    match periodic {
-        None => {
-            diag[0][0] = [ONE, Z];
-            diag[0][1][0] = Z;
-            sup[0][0] = [Z, Z];
-            diag[n - 1][0] = [ONE, Z];
-            diag[n - 1][1][0] = Z;
-            sup[n - 2][0][0] = Z;
-            sup[n - 2][1][0] = Z;
-        }
+    let terms = end_terms(periodic, rail, support, omega)?;
+    apply_end_terms(diag, sup, terms.as_ref());
+    Ok(())
+}
+
+/// The end stiffnesses `(left, right)` that [`apply_ends`] adds at the end nodes at `omega`;
+/// `None` for simply supported ends.
+fn end_terms(
+    periodic: Option<&PeriodicEnds>,
+    rail: &Rail,
+    support: &Support,
+    omega: f64,
+) -> Result<Option<(Mat2, Mat2)>> {
+    Ok(match periodic {
+        None => None,
         Some(PeriodicEnds::Cell {
             right,
             d_right,
             left,
             d_left,
-        }) => {
-            let (l, r) =
-                cell_end_stiffnesses(right, *d_right, left, *d_left, rail, support, omega)?;
-            diag[0] = m2::add(&diag[0], &l);
-            diag[n - 1] = m2::add(&diag[n - 1], &r);
-        }
+        }) => Some(cell_end_stiffnesses(
+            right, *d_right, left, *d_left, rail, support, omega,
+        )?),
         Some(&PeriodicEnds::Lattice {
             spacing: a,
             d_left,
@@ -165,11 +202,31 @@ pub fn apply_ends(
             } else {
                 mirror(&semi_infinite_stiffness(rail, support, a, d_left, omega)?)
             };
-            diag[0] = m2::add(&diag[0], &left);
-            diag[n - 1] = m2::add(&diag[n - 1], &right);
+            Some((left, right))
+        }
+    })
+}
+
+/// [`apply_ends`] with its end stiffnesses computed: added at the end nodes, or (`None`) the
+/// rows and columns of `w` at both end nodes replaced by the identity.
+#[inline(always)]
+fn apply_end_terms<T: Cx>(diag: &mut [M2<T>], sup: &mut [M2<T>], terms: Option<&(M2<T>, M2<T>)>) {
+    let n = diag.len();
+    match terms {
+        None => {
+            diag[0][0] = [T::ONE, T::ZERO];
+            diag[0][1][0] = T::ZERO;
+            sup[0][0] = [T::ZERO, T::ZERO];
+            diag[n - 1][0] = [T::ONE, T::ZERO];
+            diag[n - 1][1][0] = T::ZERO;
+            sup[n - 2][0][0] = T::ZERO;
+            sup[n - 2][1][0] = T::ZERO;
+        }
+        Some((l, r)) => {
+            diag[0] = m2::add(&diag[0], l);
+            diag[n - 1] = m2::add(&diag[n - 1], r);
         }
     }
-    Ok(())
 }
 
 /// The sleeper-node plan of a track for a set of points (built by [`crate::physics::track::TrackPlan`]).
@@ -515,40 +572,42 @@ fn insert_point_nodes(
 
 /// Per-point data at one frequency.
 #[derive(Debug, Clone, Copy)]
-struct KindData {
+struct KindData<T: Cx> {
     /// Equivalent nodal loads (= shape functions) on the span's left and right node.
-    r: [[C64; 2]; 2],
+    r: [[T; 2]; 2],
     /// `S⁻¹` of the point with the span clamped (for the same-span Green's function).
-    sinv: Mat2,
+    sinv: M2<T>,
 }
 
-/// The factorised kept chain at one frequency, with buffers reused between frequencies.
-pub struct Solver<'s> {
+/// The factorised kept chain at one frequency (`T = C64`) or at [`W`] frequencies at once
+/// (`T = CL`, [`Solver::refactor_lanes`]), with buffers reused between frequencies. Every
+/// kernel is written once over [`Cx`], so a lane gives the bits of the one-frequency solve.
+pub struct Solver<'s, T: Cx = C64> {
     sk: &'s Skeleton,
     omega: f64,
-    segs: Vec<SegBlocks>,
-    run_k: Vec<SegBlocks>,
+    segs: Vec<SegBlocks<T>>,
+    run_k: Vec<SegBlocks<T>>,
     /// Doubling tables `K(2ʲ)` per bay type ([`Skeleton`]'s `tables`), kept between
     /// frequencies so that no table is allocated per frequency.
-    pow: Vec<Vec<SegBlocks>>,
-    kinds: Vec<KindData>,
-    pair_g: Vec<C64>,
-    diag: Vec<Mat2>,
-    sup: Vec<Mat2>,
+    pow: Vec<Vec<SegBlocks<T>>>,
+    kinds: Vec<KindData<T>>,
+    pair_g: Vec<T>,
+    diag: Vec<M2<T>>,
+    sup: Vec<M2<T>>,
     /// Left propagators `U_k⁻¹ B_k`: `x_k = −lprop[k]·x_{k+1}` left of a load.
-    lprop: Vec<Mat2>,
+    lprop: Vec<M2<T>>,
     /// Right propagators `V_k⁻¹ B_{k−1}ᵀ`: `x_k = −rprop[k]·x_{k−1}` right of a load.
-    rprop: Vec<Mat2>,
-    g: Vec<Mat2>,
+    rprop: Vec<M2<T>>,
+    g: Vec<M2<T>>,
     dense: bool,
-    x: Vec<[C64; 2]>,
+    x: Vec<[T; 2]>,
     /// [`Solver::receptance_block`]'s buffers.
     order: Vec<(usize, usize, usize)>,
     hi_after: Vec<usize>,
 }
 
-#[inline]
-fn mv(a: &Mat2, x: &[C64; 2]) -> [C64; 2] {
+#[inline(always)]
+fn mv<T: Cx>(a: &M2<T>, x: &[T; 2]) -> [T; 2] {
     [
         a[0][0] * x[0] + a[0][1] * x[1],
         a[1][0] * x[0] + a[1][1] * x[1],
@@ -556,28 +615,28 @@ fn mv(a: &Mat2, x: &[C64; 2]) -> [C64; 2] {
 }
 
 /// `aᵀ x`.
-#[inline]
-fn mtv(a: &Mat2, x: &[C64; 2]) -> [C64; 2] {
+#[inline(always)]
+fn mtv<T: Cx>(a: &M2<T>, x: &[T; 2]) -> [T; 2] {
     [
         a[0][0] * x[0] + a[1][0] * x[1],
         a[0][1] * x[0] + a[1][1] * x[1],
     ]
 }
 
-#[inline]
-fn dot(a: &[C64; 2], b: &[C64; 2]) -> C64 {
+#[inline(always)]
+fn dot<T: Cx>(a: &[T; 2], b: &[T; 2]) -> T {
     a[0] * b[0] + a[1] * b[1]
 }
 
-#[inline]
-fn add2(a: &[C64; 2], b: &[C64; 2]) -> [C64; 2] {
+#[inline(always)]
+fn add2<T: Cx>(a: &[T; 2], b: &[T; 2]) -> [T; 2] {
     [a[0] + b[0], a[1] + b[1]]
 }
 
 /// Inverse with the block LU's pivot rule: `None` when the determinant is below 1e-13 of the
 /// entries' products, or not finite.
 #[inline(always)]
-fn inv_pivot(a: &Mat2) -> Option<Mat2> {
+fn inv_pivot<T: Cx>(a: &M2<T>) -> Option<M2<T>> {
     m2::inv_tol(a, 1e-13)
 }
 
@@ -592,8 +651,9 @@ fn numerical(omega: f64, what: &'static str, detail: &str) -> Error {
 /// The exact stiffness of `m ≥ 1` identical bays by binary composition of `pow[j] = K(2ʲ)`
 /// (one bay's stiffness doubled `j` times, [`doubling_table`]); `node` is the interior support
 /// block.
-fn run_stiffness(pow: &[SegBlocks], node: &Mat2, m: usize) -> Option<SegBlocks> {
-    let mut acc: Option<SegBlocks> = None;
+#[inline(always)]
+fn run_stiffness<T: Cx>(pow: &[SegBlocks<T>], node: &M2<T>, m: usize) -> Option<SegBlocks<T>> {
+    let mut acc: Option<SegBlocks<T>> = None;
     for (j, p) in pow.iter().enumerate() {
         if (m >> j) & 1 == 1 {
             acc = Some(match acc {
@@ -631,7 +691,8 @@ fn compose_plan(runs: &[RunKind], run_table: &[usize]) -> Vec<(usize, Option<usi
 
 /// Extend `pow` (starting from one bay, `pow[0]`) by doubling, `K(2ʲ⁺¹) = join(K(2ʲ), K(2ʲ),
 /// node)` (the Schur complement of the shared middle node), until it covers `m` bays.
-fn doubling_table(pow: &mut Vec<SegBlocks>, node: &Mat2, m: usize) -> Option<()> {
+#[inline(always)]
+fn doubling_table<T: Cx>(pow: &mut Vec<SegBlocks<T>>, node: &M2<T>, m: usize) -> Option<()> {
     while (1usize << pow.len()) <= m {
         let last = *pow.last()?;
         pow.push(last.join(&last, node)?);
@@ -639,7 +700,59 @@ fn doubling_table(pow: &mut Vec<SegBlocks>, node: &Mat2, m: usize) -> Option<()>
     Some(())
 }
 
-impl<'s> Solver<'s> {
+/// The solves that only the one-frequency solver has (the dense pivoting fallback).
+pub trait Kernel: Cx {
+    /// Solve the kept chain densely for the loads `b` at kept nodes `k..k + cnt` into `x`.
+    fn solve_dense(
+        s: &mut Solver<'_, Self>,
+        k: usize,
+        cnt: usize,
+        b: &[[Self; 2]; 2],
+    ) -> Result<()>;
+}
+
+impl Kernel for C64 {
+    /// Dense partial-pivoting LU of the kept chain (the fallback).
+    fn solve_dense(s: &mut Solver<'_, C64>, k: usize, cnt: usize, b: &[[C64; 2]; 2]) -> Result<()> {
+        use faer::linalg::solvers::Solve;
+        let n = s.diag.len();
+        let a = block_tridiagonal_dense(&s.diag, &s.sup);
+        let mut rhs = faer::Mat::<C64>::zeros(2 * n, 1);
+        for (j, bj) in b.iter().enumerate().take(cnt) {
+            rhs[(2 * (k + j), 0)] = bj[0];
+            rhs[(2 * (k + j) + 1, 0)] = bj[1];
+        }
+        let x = a.partial_piv_lu().solve(&rhs);
+        for (i, xi) in s.x.iter_mut().enumerate() {
+            *xi = [x[(2 * i, 0)], x[(2 * i + 1, 0)]];
+        }
+        if s.x.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(numerical(
+                s.omega,
+                "dense track solve",
+                "non-finite solution (singular dynamic stiffness)",
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl Kernel for CL {
+    /// Never reached: a lane group whose elimination breaks down is solved one frequency at
+    /// a time instead ([`Solver::refactor_lanes`] returns `false`).
+    fn solve_dense(s: &mut Solver<'_, CL>, _: usize, _: usize, _: &[[CL; 2]; 2]) -> Result<()> {
+        Err(numerical(
+            s.omega,
+            "track solve in lanes",
+            "dense fallback requested of a lane group",
+        ))
+    }
+}
+
+/// What failed in an assembly (its [`Error::Numerical`] `what`).
+type Failed = &'static str;
+
+impl<'s, T: Kernel> Solver<'s, T> {
     /// Workspace for a skeleton, not yet factorised.
     pub fn empty(sk: &'s Skeleton) -> Self {
         let n = sk.kept_nodes();
@@ -653,66 +766,54 @@ impl<'s> Solver<'s> {
             pair_g: Vec::with_capacity(sk.pairs.len()),
             diag: Vec::with_capacity(n),
             sup: Vec::with_capacity(n),
-            lprop: vec![m2::ZERO; n],
-            rprop: vec![m2::ZERO; n],
-            g: vec![m2::ZERO; n],
+            lprop: vec![m2::zero(); n],
+            rprop: vec![m2::zero(); n],
+            g: vec![m2::zero(); n],
             dense: false,
-            x: vec![[Z, Z]; n],
+            x: vec![[T::ZERO, T::ZERO]; n],
             order: Vec::new(),
             hi_after: Vec::new(),
         }
     }
 
-    /// Whether the two-sided elimination broke down (a negligible pivot) and the dense
-    /// pivoting solver answers at this frequency.
-    pub fn used_dense_fallback(&self) -> bool {
-        self.dense
-    }
-
-    /// Assemble and factorise at `omega` rad/s (≥ 0, finite: checked by the caller).
-    pub fn refactor(&mut self, omega: f64) -> Result<()> {
-        self.omega = omega;
-        self.dense = false;
+    /// Everything of a factorisation after the segments (`self.segs`) and the support
+    /// stiffness `ks`: the run stiffnesses, the point data, and the kept chain's blocks
+    /// (without the ends). `Err` names what was singular.
+    #[inline(always)]
+    fn assemble(&mut self, ks: T) -> std::result::Result<(), Failed> {
         let sk = self.sk;
-        let fail = |what: &'static str| {
-            numerical(
-                omega,
-                what,
-                "singular span stiffness (clamped–clamped resonance)",
-            )
-        };
-        self.segs.clear();
-        self.segs.extend(
-            sk.lengths
-                .iter()
-                .map(|&l| sk.rail.segment_blocks(l, omega).unwrap_or(SegBlocks::NAN)),
-        );
-        let ks = sk.support.dynamic_stiffness(omega);
+        const RUN: Failed = "condensed run of bays";
         for (table, &(len, scale, m)) in self.pow.iter_mut().zip(&sk.tables) {
             table.clear();
             table.push(self.segs[len]);
-            doubling_table(table, &m2::diag(ks * scale, Z), m)
-                .ok_or_else(|| fail("condensed run of bays"))?;
+            doubling_table(table, &m2::diag(ks * scale, T::ZERO), m).ok_or(RUN)?;
         }
         self.run_k.clear();
-        self.run_k.resize(sk.runs.len(), SegBlocks::NAN);
+        self.run_k.resize(
+            sk.runs.len(),
+            SegBlocks {
+                k11: m2::zero(),
+                k12: m2::zero(),
+                k22: m2::zero(),
+            },
+        );
         for &(i, base, rest) in &sk.run_plan {
             let r = &sk.runs[i];
-            let node = m2::diag(ks * r.scale, Z);
+            let node = m2::diag(ks * r.scale, T::ZERO);
             let table = &self.pow[sk.run_table[i]];
             let k = match base {
                 None => run_stiffness(table, &node, rest),
                 Some(b) => run_stiffness(table, &node, rest)
                     .and_then(|tail| self.run_k[b].join(&tail, &node)),
             }
-            .ok_or_else(|| fail("condensed run of bays"))?;
+            .ok_or(RUN)?;
             self.run_k[i] = k;
         }
         self.kinds.clear();
         for &(a, b) in &sk.kinds {
             let (pa, pb) = (&self.segs[a], &self.segs[b]);
             let s = m2::add(&pa.k22, &pb.k11);
-            let sinv = m2::inv(&s).ok_or_else(|| fail("point inside a span"))?;
+            let sinv = m2::inv_tol(&s, 1e-15).ok_or("point inside a span")?;
             let col = [sinv[0][0], sinv[1][0]];
             let left = mv(&pa.k12, &col);
             let right = mtv(&pb.k12, &col);
@@ -726,11 +827,11 @@ impl<'s> Solver<'s> {
             let (PointAt::Span { kind: kp, .. }, PointAt::Span { kind: kq, .. }) =
                 (sk.points[p], sk.points[q])
             else {
-                return Err(numerical(omega, "point pairs", "pair not in one span"));
+                return Err("point pairs");
             };
             let mseg = &self.segs[eps];
             let bq = &self.segs[sk.kinds[kq].1];
-            let t = m2::inv(&m2::add(&mseg.k22, &bq.k11)).ok_or_else(|| fail("point pair"))?;
+            let t = m2::inv_tol(&m2::add(&mseg.k22, &bq.k11), 1e-15).ok_or("point pair")?;
             let rho = mv(&mseg.k12, &[t[0][0], t[1][0]]);
             let si = &self.kinds[kp].sinv;
             self.pair_g.push(-(si[0][0] * rho[0] + si[0][1] * rho[1]));
@@ -738,9 +839,9 @@ impl<'s> Solver<'s> {
         // Assemble the kept chain.
         let n = sk.kept_nodes();
         self.diag.clear();
-        self.diag.resize(n, m2::ZERO);
+        self.diag.resize(n, m2::zero());
         self.sup.clear();
-        self.sup.resize(n - 1, m2::ZERO);
+        self.sup.resize(n - 1, m2::zero());
         for (j, e) in sk.elems.iter().enumerate() {
             let k = match *e {
                 Elem::Seg(i) => &self.segs[i],
@@ -755,17 +856,6 @@ impl<'s> Solver<'s> {
                 d[0][0] += ks * s;
             }
         }
-        apply_ends(
-            &mut self.diag,
-            &mut self.sup,
-            sk.periodic.as_ref(),
-            &sk.rail,
-            &sk.support,
-            omega,
-        )?;
-        if self.eliminate().is_none() {
-            self.dense = true;
-        }
         Ok(())
     }
 
@@ -773,9 +863,9 @@ impl<'s> Solver<'s> {
     /// negligible pivot. (The blocks are symmetric in exact arithmetic; they are computed
     /// in full, as the dense reference would, so that the round-off of one plan and of a
     /// plan of fewer points stay within 1e-12 of each other: `tests/objective.rs`.)
-    #[inline(never)]
+    #[inline(always)]
     #[allow(clippy::needless_range_loop)]
-    fn eliminate(&mut self) -> Option<()> {
+    fn eliminate_body(&mut self) -> Option<()> {
         let n = self.diag.len();
         // U_k (left) and its inverse; U_k itself kept in g where a solve reads G_kk. Every
         // pivot of both sweeps is checked, at every node. `G_kk = (U_k + V_k − D_k)⁻¹` is
@@ -815,11 +905,12 @@ impl<'s> Solver<'s> {
     }
 
     /// The nodal loads of a unit upward force at point `p`: `(first kept node, loads)`.
-    fn loads(&self, p: usize) -> (usize, usize, [[C64; 2]; 2]) {
+    #[inline(always)]
+    fn loads(&self, p: usize) -> (usize, usize, [[T; 2]; 2]) {
         let sk = self.sk;
         let (k, cnt) = sk.point_nodes(p);
         let mut b = match sk.points[p] {
-            PointAt::Node(_) => [[ONE, Z], [Z, Z]],
+            PointAt::Node(_) => [[T::ONE, T::ZERO], [T::ZERO, T::ZERO]],
             PointAt::Span { kind, .. } => self.kinds[kind].r,
         };
         if sk.periodic.is_none() {
@@ -827,7 +918,7 @@ impl<'s> Solver<'s> {
             let last = sk.kept_nodes() - 1;
             for (j, bj) in b.iter_mut().enumerate().take(cnt) {
                 if k + j == 0 || k + j == last {
-                    bj[0] = Z;
+                    bj[0] = T::ZERO;
                 }
             }
         }
@@ -836,10 +927,11 @@ impl<'s> Solver<'s> {
 
     /// Solve for a unit force at point `from`; `x` holds the nodal solution on kept nodes
     /// `lo..=hi` afterwards.
+    #[inline(always)]
     fn solve(&mut self, from: usize, lo: usize, hi: usize) -> Result<()> {
         let (k, cnt, b) = self.loads(from);
         if self.dense {
-            return self.solve_dense(k, cnt, &b);
+            return T::solve_dense(self, k, cnt, &b);
         }
         let n = self.diag.len();
         let (lo, hi) = (lo.min(k), hi.max(k + cnt - 1).min(n - 1));
@@ -867,32 +959,9 @@ impl<'s> Solver<'s> {
         Ok(())
     }
 
-    /// Dense partial-pivoting LU of the kept chain (the fallback).
-    fn solve_dense(&mut self, k: usize, cnt: usize, b: &[[C64; 2]; 2]) -> Result<()> {
-        use faer::linalg::solvers::Solve;
-        let n = self.diag.len();
-        let a = block_tridiagonal_dense(&self.diag, &self.sup);
-        let mut rhs = faer::Mat::<C64>::zeros(2 * n, 1);
-        for (j, bj) in b.iter().enumerate().take(cnt) {
-            rhs[(2 * (k + j), 0)] = bj[0];
-            rhs[(2 * (k + j) + 1, 0)] = bj[1];
-        }
-        let x = a.partial_piv_lu().solve(&rhs);
-        for (i, xi) in self.x.iter_mut().enumerate() {
-            *xi = [x[(2 * i, 0)], x[(2 * i + 1, 0)]];
-        }
-        if self.x.iter().flatten().any(|v| !v.is_finite()) {
-            return Err(numerical(
-                self.omega,
-                "dense track solve",
-                "non-finite solution (singular dynamic stiffness)",
-            ));
-        }
-        Ok(())
-    }
-
     /// The deflection at point `at` from the current nodal solution for a force at `from`.
-    fn value(&self, at: usize, from: usize) -> C64 {
+    #[inline(always)]
+    fn value(&self, at: usize, from: usize) -> T {
         let sk = self.sk;
         match sk.points[at] {
             PointAt::Node(k) => self.x[k][0],
@@ -913,7 +982,7 @@ impl<'s> Solver<'s> {
                             let (p, q) = if d < d2 { (at, from) } else { (from, at) };
                             match sk.pairs.iter().position(|&(a, b, _)| a == p && b == q) {
                                 Some(i) => self.pair_g[i],
-                                None => C64::new(f64::NAN, f64::NAN),
+                                None => T::NAN,
                             }
                         };
                     }
@@ -925,11 +994,12 @@ impl<'s> Solver<'s> {
 
     /// Receptances from each source to each target: `out[s][t] = α(x_targets[t], x_sources[s])`,
     /// m/N. Each source costs the kept nodes between it and its farthest target.
+    #[inline(always)]
     pub fn receptances(
         &mut self,
         sources: &[usize],
         targets: &[usize],
-        out: &mut [Vec<C64>],
+        out: &mut [Vec<T>],
     ) -> Result<()> {
         let sk = self.sk;
         let (mut lo, mut hi) = (usize::MAX, 0);
@@ -952,7 +1022,8 @@ impl<'s> Solver<'s> {
     /// points are taken in the order of their first kept node, and each solves only toward
     /// the points after it, so the block costs the nodes from each point to the last one
     /// (about half of one solve per point over the whole block).
-    pub fn receptance_block(&mut self, points: &[usize], out: &mut [Vec<C64>]) -> Result<()> {
+    #[inline(always)]
+    pub fn receptance_block(&mut self, points: &[usize], out: &mut [Vec<T>]) -> Result<()> {
         let sk = self.sk;
         // (first node, last node, index) by first node, and the last node any point from rank
         // r on needs, in buffers kept between calls
@@ -989,6 +1060,56 @@ impl<'s> Solver<'s> {
         self.hi_after = hi_after;
         res
     }
+}
+
+impl<'s> Solver<'s, C64> {
+    /// Whether the two-sided elimination broke down (a negligible pivot) and the dense
+    /// pivoting solver answers at this frequency.
+    pub fn used_dense_fallback(&self) -> bool {
+        self.dense
+    }
+
+    /// Assemble and factorise at `omega` rad/s (≥ 0, finite: checked by the caller).
+    pub fn refactor(&mut self, omega: f64) -> Result<()> {
+        self.omega = omega;
+        self.dense = false;
+        let sk = self.sk;
+        self.segs.clear();
+        self.segs.extend(
+            sk.lengths
+                .iter()
+                .map(|&l| sk.rail.segment_blocks(l, omega).unwrap_or(SegBlocks::NAN)),
+        );
+        let ks = sk.support.dynamic_stiffness(omega);
+        self.assemble(ks).map_err(|what| {
+            numerical(
+                omega,
+                what,
+                if what == "point pairs" {
+                    "pair not in one span"
+                } else {
+                    "singular span stiffness (clamped–clamped resonance)"
+                },
+            )
+        })?;
+        apply_ends(
+            &mut self.diag,
+            &mut self.sup,
+            sk.periodic.as_ref(),
+            &sk.rail,
+            &sk.support,
+            omega,
+        )?;
+        if self.eliminate().is_none() {
+            self.dense = true;
+        }
+        Ok(())
+    }
+
+    #[inline(never)]
+    fn eliminate(&mut self) -> Option<()> {
+        self.eliminate_body()
+    }
 
     /// Receptance `α(x_at, x_from)`, m/N.
     pub fn receptance(&mut self, at: usize, from: usize) -> Result<C64> {
@@ -1009,6 +1130,109 @@ impl<'s> Solver<'s> {
             .filter(|(_, &k)| k != usize::MAX)
             .map(|(i, &k)| (sk.nodes[i], self.x[k][0]))
             .collect())
+    }
+}
+
+impl<'s> Solver<'s, CL> {
+    /// Assemble and factorise at the [`W`] frequencies `omegas` rad/s at once (each ≥ 0,
+    /// finite: checked by the caller): `Ok(true)` when every lane's assembly and elimination
+    /// went through, `Ok(false)` when any lane needs what only the one-frequency solver does
+    /// (an error to report, a singular span, the dense fallback): the caller then solves the
+    /// group one frequency at a time, which reproduces that lane's outcome exactly.
+    pub fn refactor_lanes(&mut self, omegas: &[f64; W]) -> Result<bool> {
+        let sk = self.sk;
+        self.omega = omegas[0];
+        self.dense = false;
+        self.segs.clear();
+        for &l in &sk.lengths {
+            let mut lanes = [SegBlocks::NAN; W];
+            for (s, &w) in lanes.iter_mut().zip(omegas) {
+                *s = sk.rail.segment_blocks(l, w).unwrap_or(SegBlocks::NAN);
+            }
+            self.segs.push(pack_seg(&lanes));
+        }
+        let ks = CL::from_fn(|i| sk.support.dynamic_stiffness(omegas[i]));
+        let ends = match sk.periodic.as_ref() {
+            None => None,
+            Some(p) => {
+                let mut terms = [(m2::ZERO, m2::ZERO); W];
+                for (t, &w) in terms.iter_mut().zip(omegas) {
+                    match end_terms(Some(p), &sk.rail, &sk.support, w) {
+                        Ok(Some(lr)) => *t = lr,
+                        _ => return Ok(false),
+                    }
+                }
+                Some((pack(|i| terms[i].0), pack(|i| terms[i].1)))
+            }
+        };
+        Ok(lanes_factor(self, ks, ends.as_ref()))
+    }
+}
+
+widest! {
+    /// The assembly, ends and elimination of a lane group, in the widest vector
+    /// instructions the CPU has ([`widest!`]).
+    fn lanes_factor(s: &mut Solver<'_, CL>, ks: CL, ends: Option<&(M2<CL>, M2<CL>)>) -> bool {
+        if s.assemble(ks).is_err() {
+            return false;
+        }
+        apply_end_terms(&mut s.diag, &mut s.sup, ends);
+        s.eliminate_body().is_some()
+    }
+}
+
+widest! {
+    /// [`Solver::receptance_block`] of a lane group, in the widest vector instructions the
+    /// CPU has ([`widest!`]).
+    fn lanes_receptance_block(s: &mut Solver<'_, CL>, points: &[usize], out: &mut [Vec<CL>]) -> Result<()> {
+        s.receptance_block(points, out)
+    }
+}
+
+widest! {
+    /// [`Solver::receptances`] of a lane group, in the widest vector instructions the CPU
+    /// has ([`widest!`]).
+    fn lanes_receptances(
+        s: &mut Solver<'_, CL>,
+        sources: &[usize],
+        targets: &[usize],
+        out: &mut [Vec<CL>],
+    ) -> Result<()> {
+        s.receptances(sources, targets, out)
+    }
+}
+
+impl Solver<'_, CL> {
+    /// [`Solver::receptance_block`] of a lane group, in the widest vector instructions the
+    /// CPU has.
+    pub fn receptance_block_lanes(&mut self, points: &[usize], out: &mut [Vec<CL>]) -> Result<()> {
+        lanes_receptance_block(self, points, out)
+    }
+
+    /// [`Solver::receptances`] of a lane group, in the widest vector instructions the CPU
+    /// has.
+    pub fn receptances_lanes(
+        &mut self,
+        sources: &[usize],
+        targets: &[usize],
+        out: &mut [Vec<CL>],
+    ) -> Result<()> {
+        lanes_receptances(self, sources, targets, out)
+    }
+}
+
+/// A 2×2 block in lanes from one block per lane.
+#[inline(always)]
+fn pack(f: impl Fn(usize) -> Mat2) -> M2<CL> {
+    let m: [Mat2; W] = std::array::from_fn(f);
+    std::array::from_fn(|a| std::array::from_fn(|b| CL::from_fn(|i| m[i][a][b])))
+}
+
+fn pack_seg(lanes: &[SegBlocks; W]) -> SegBlocks<CL> {
+    SegBlocks {
+        k11: pack(|i| lanes[i].k11),
+        k12: pack(|i| lanes[i].k12),
+        k22: pack(|i| lanes[i].k22),
     }
 }
 

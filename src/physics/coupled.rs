@@ -9,9 +9,10 @@
 
 use crate::error::{Error, InvalidInput, Result};
 use crate::physics::contact::contact_stiffness;
+use crate::physics::lanes::W;
 use crate::physics::modal::ModalPlan;
 use crate::physics::model::{LoadCase, Model};
-use crate::physics::track::{Factored, Track, TrackPlan};
+use crate::physics::track::{Factored, FactoredLanes, Track, TrackPlan};
 use crate::physics::vehicle::{Mat4, VehicleModel};
 use crate::C64;
 
@@ -207,11 +208,14 @@ impl Coupled {
 
     /// A reusable workspace (track factorisation buffers).
     pub fn workspace(&self) -> Workspace<'_> {
+        let np = 4 + self.obs_x.len();
         Workspace {
             fact: Factored::empty(&self.plan),
-            cols: vec![vec![Z; 4 + self.obs_x.len()]; 4 + self.obs_x.len()],
-            points: (0..4 + self.obs_x.len()).collect(),
+            cols: vec![vec![Z; np]; np],
+            points: (0..np).collect(),
             fallbacks: 0,
+            lanes: FactoredLanes::empty(&self.plan),
+            lane_cols: vec![vec![vec![Z; np]; np]; W],
         }
     }
 
@@ -251,7 +255,17 @@ impl Coupled {
         omega: f64,
         a_w: Option<&[Mat4]>,
     ) -> Result<TransferSet> {
-        let (ar, ao) = self.track_receptances(ws, omega)?;
+        let rec = self.track_receptances(ws, omega)?;
+        self.transfers_from(&rec, omega, a_w)
+    }
+
+    /// [`Coupled::transfers`] from the track receptances at `omega`.
+    fn transfers_from(
+        &self,
+        (ar, ao): &TrackReceptances,
+        omega: f64,
+        a_w: Option<&[Mat4]>,
+    ) -> Result<TransferSet> {
         let mut out = Vec::with_capacity(self.loads.len());
         for (li, load) in self.loads.iter().enumerate() {
             let aw = match a_w {
@@ -259,8 +273,8 @@ impl Coupled {
                 None => load.wheelset_receptance(omega)?,
             };
             let mut rows = Vec::with_capacity(ao.len());
-            for a in &ao {
-                let t = transfer_row(&ar, a, &aw, load.k_h).ok_or_else(|| Error::Numerical {
+            for a in ao {
+                let t = transfer_row(ar, a, &aw, load.k_h).ok_or_else(|| Error::Numerical {
                     what: "wheel–rail coupled solve",
                     frequency_hz: omega / (2.0 * std::f64::consts::PI),
                     detail: format!("singular coupled matrix for load {}", load.name),
@@ -302,16 +316,65 @@ impl Coupled {
         obs: usize,
     ) -> Result<Vec<f64>> {
         let mut ws = self.workspace();
-        freqs_hz
-            .iter()
-            .map(|&f| {
-                let omega = 2.0 * std::f64::consts::PI * f;
-                let t = self.transfers(&mut ws, omega, None)?;
-                let h = speed_transfer(&t[load][obs], omega, speed_m_per_s, &self.wheel_x);
-                let g = h.norm_sqr() * model.irregularity.temporal_psd(f, speed_m_per_s);
-                finite_or_err(g, f, "rail displacement PSD")
-            })
-            .collect()
+        let mut out = Vec::with_capacity(freqs_hz.len());
+        self.for_each_transfers(&mut ws, freqs_hz, |f, omega, t| {
+            let h = speed_transfer(&t[load][obs], omega, speed_m_per_s, &self.wheel_x);
+            let g = h.norm_sqr() * model.irregularity.temporal_psd(f, speed_m_per_s);
+            out.push(finite_or_err(g, f, "rail displacement PSD")?);
+            Ok(())
+        })?;
+        Ok(out)
+    }
+
+    /// [`Coupled::transfers`] (wheelset receptances computed) at each frequency of
+    /// `freqs_hz` Hz in order, handed to `each(f, ω, transfers)`; the track is solved in lane
+    /// groups of [`W`] frequencies ([`FactoredLanes`]: the same bits as one at a time).
+    pub fn for_each_transfers(
+        &self,
+        ws: &mut Workspace<'_>,
+        freqs_hz: &[f64],
+        mut each: impl FnMut(f64, f64, &TransferSet) -> Result<()>,
+    ) -> Result<()> {
+        let mut omegas = Vec::with_capacity(W);
+        let mut recs: Vec<TrackReceptances> = Vec::with_capacity(W);
+        for g in freqs_hz.chunks(W) {
+            omegas.clear();
+            omegas.extend(g.iter().map(|&f| 2.0 * std::f64::consts::PI * f));
+            self.track_receptances_lanes(ws, &omegas, &mut recs)?;
+            for ((&f, &omega), rec) in g.iter().zip(&omegas).zip(&recs) {
+                let t = self.transfers_from(rec, omega, None)?;
+                each(f, omega, &t)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// [`Coupled::track_receptances`] at the `1..=W` frequencies `omegas` rad/s, into `out`
+    /// (replaced), the track solved as one lane group.
+    fn track_receptances_lanes(
+        &self,
+        ws: &mut Workspace<'_>,
+        omegas: &[f64],
+        out: &mut Vec<TrackReceptances>,
+    ) -> Result<()> {
+        out.clear();
+        if self.modal.is_some() {
+            for &w in omegas {
+                out.push(self.track_receptances(ws, w)?);
+            }
+            return Ok(());
+        }
+        ws.lanes.refactor(omegas)?;
+        ws.fallbacks += ws.lanes.dense_fallbacks();
+        ws.lanes.receptance_block(&ws.points, &mut ws.lane_cols)?;
+        for m in &ws.lane_cols[..omegas.len()] {
+            let ar = std::array::from_fn(|i| std::array::from_fn(|j| m[i][j]));
+            let ao = (0..self.obs_x.len())
+                .map(|o| std::array::from_fn(|j| m[4 + o][j]))
+                .collect();
+            out.push((ar, ao));
+        }
+        Ok(())
     }
 }
 
@@ -332,6 +395,9 @@ pub fn finite_or_err(x: f64, f_hz: f64, what: &'static str) -> Result<f64> {
 pub struct Workspace<'p> {
     fact: Factored<'p>,
     cols: Vec<Vec<C64>>,
+    /// The lane-group factorisation ([`Coupled::for_each_transfers`]) and its blocks.
+    lanes: FactoredLanes<'p>,
+    lane_cols: Vec<Vec<Vec<C64>>>,
     /// The planned points `0..4 + observation points` (wheels, then observation points).
     points: Vec<usize>,
     /// Factorisations that fell back to the dense pivoting solver (a negligible block pivot).
@@ -439,6 +505,8 @@ impl MultiCoupled {
             fact: Factored::empty(&self.plan),
             cols: vec![vec![Z; 5]; 5],
             fallbacks: 0,
+            lanes: FactoredLanes::empty(&self.plan),
+            lane_cols: vec![vec![vec![Z; 5]; 5]; W],
         }
     }
 
@@ -491,6 +559,43 @@ impl MultiCoupled {
         Ok(())
     }
 
+    /// Factorise the track at up to [`W`] frequencies `omegas` rad/s at once (once for every
+    /// position): [`MultiCoupled::factor`] at each, in lanes ([`FactoredLanes`]), with the
+    /// same bits.
+    pub fn factor_lanes(&self, ws: &mut MultiWorkspace<'_>, omegas: &[f64]) -> Result<()> {
+        ws.lanes.refactor(omegas)?;
+        ws.fallbacks += ws.lanes.dense_fallbacks();
+        Ok(())
+    }
+
+    /// [`MultiCoupled::position_transfers`] at every frequency of the current lane group
+    /// ([`MultiCoupled::factor_lanes`]), in its order: `a_w[i][l]` is the wheelset receptance
+    /// of load `l` at the group's `i`-th frequency.
+    pub fn position_transfers_lanes(
+        &self,
+        ws: &mut MultiWorkspace<'_>,
+        p: usize,
+        a_w: &[Vec<Mat4>],
+        out: &mut Vec<[C64; 4]>,
+    ) -> Result<()> {
+        let b = 5 * p;
+        ws.lanes
+            .receptance_block(&[b, b + 1, b + 2, b + 3, b + 4], &mut ws.lane_cols)?;
+        for (i, m) in ws.lane_cols[..ws.lanes.len()].iter().enumerate() {
+            let ar = std::array::from_fn(|r| std::array::from_fn(|c| m[r][c]));
+            let ao = std::array::from_fn(|j| m[4][j]);
+            for (load, aw) in self.loads.iter().zip(&a_w[i]) {
+                let t = transfer_row(&ar, &ao, aw, load.k_h).ok_or_else(|| Error::Numerical {
+                    what: "wheel–rail coupled solve",
+                    frequency_hz: ws.lanes.omega(i) / (2.0 * std::f64::consts::PI),
+                    detail: format!("singular coupled matrix for load {}", load.name),
+                })?;
+                out.push(t);
+            }
+        }
+        Ok(())
+    }
+
     /// The transfer row of position `p` and load `load` at `omega` (a fresh factorisation
     /// there, one vehicle receptance: for refinements off the grid).
     pub fn transfer_one(
@@ -517,6 +622,9 @@ pub struct MultiWorkspace<'p> {
     fact: Factored<'p>,
     cols: Vec<Vec<C64>>,
     fallbacks: usize,
+    /// The lane-group factorisation ([`MultiCoupled::factor_lanes`]) and its blocks.
+    lanes: FactoredLanes<'p>,
+    lane_cols: Vec<Vec<Vec<C64>>>,
 }
 
 impl MultiWorkspace<'_> {

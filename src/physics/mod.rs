@@ -8,6 +8,7 @@ pub mod condense;
 pub mod contact;
 pub mod coupled;
 pub mod fleet;
+pub mod lanes;
 pub mod modal;
 pub mod model;
 pub mod periodic;

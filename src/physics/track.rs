@@ -32,6 +32,7 @@
 
 use crate::error::{Error, InvalidInput, Result};
 use crate::physics::condense::{Skeleton, Solver};
+use crate::physics::lanes::{Cx, CL, W};
 use crate::physics::model::{Ends, Model, Rail, Support};
 use crate::physics::periodic::{super_cell_ends, PeriodicEnds};
 use crate::C64;
@@ -473,6 +474,159 @@ impl<'p> Factored<'p> {
         out.sort_by(|a, b| a.0.total_cmp(&b.0));
         out.dedup_by(|a, b| (a.0 - b.0).abs() <= NODE_MERGE_TOL_M);
         Ok(out)
+    }
+}
+
+/// [`Factored`] at up to [`W`] frequencies at once (issue 11): one lane group of the
+/// condensed solver ([`Solver::refactor_lanes`]), whose every lane gives the bits of
+/// [`Factored::refactor`] and [`Factored::receptance_block`] at its frequency. A group that
+/// any lane's elimination cannot take (a negligible pivot, an assembly error) is factorised
+/// one frequency at a time instead, so errors and dense fallbacks are those of [`Factored`].
+pub struct FactoredLanes<'p> {
+    lanes: Solver<'p, CL>,
+    /// One-frequency factorisations of the group when the lanes could not take it.
+    single: Vec<Factored<'p>>,
+    /// The group's frequencies, rad/s (`n` of them; the rest repeat the last).
+    omegas: [f64; W],
+    n: usize,
+    in_lanes: bool,
+    cols: Vec<Vec<CL>>,
+}
+
+impl<'p> FactoredLanes<'p> {
+    /// Workspace for a plan, not yet factorised.
+    pub fn empty(plan: &'p TrackPlan) -> Self {
+        Self {
+            lanes: Solver::empty(&plan.skel),
+            single: (0..W).map(|_| Factored::empty(plan)).collect(),
+            omegas: [f64::NAN; W],
+            n: 0,
+            in_lanes: false,
+            cols: Vec::new(),
+        }
+    }
+
+    /// Factorise at the `1..=W` frequencies `omegas` rad/s.
+    pub fn refactor(&mut self, omegas: &[f64]) -> Result<()> {
+        let n = omegas.len();
+        if n == 0 || n > W {
+            return Err(
+                InvalidInput::new("frequencies", format!("a lane group holds 1..={W}"), n).into(),
+            );
+        }
+        self.n = 0;
+        self.in_lanes = false;
+        for &w in omegas {
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(InvalidInput::new("frequency", "must be finite and >= 0", w).into());
+            }
+        }
+        self.omegas = std::array::from_fn(|i| omegas[i.min(n - 1)]);
+        self.in_lanes = self.lanes.refactor_lanes(&self.omegas)?;
+        if !self.in_lanes {
+            for (f, &w) in self.single.iter_mut().zip(omegas) {
+                f.refactor(w)?;
+            }
+        }
+        self.n = n;
+        Ok(())
+    }
+
+    /// The `i`-th frequency of the current group, rad/s.
+    pub fn omega(&self, i: usize) -> f64 {
+        self.omegas[i]
+    }
+
+    /// Frequencies of the current group.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// Whether no group is factorised.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// How many frequencies of the current group fell back to the dense pivoting solver.
+    pub fn dense_fallbacks(&self) -> usize {
+        if self.in_lanes {
+            0
+        } else {
+            self.single[..self.n]
+                .iter()
+                .filter(|f| f.used_dense_fallback())
+                .count()
+        }
+    }
+
+    fn check(&self) -> Result<()> {
+        if self.n == 0 {
+            return Err(Error::Numerical {
+                what: "track solve",
+                frequency_hz: f64::NAN,
+                detail: "no valid factorisation (assembly failed or refactor not called)".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// `rows × cols` lane buffers for a solve.
+    fn lane_buffers(&mut self, rows: usize, cols: usize) {
+        self.cols.resize(rows.max(self.cols.len()), Vec::new());
+        for c in &mut self.cols {
+            c.resize(cols, CL::ZERO);
+        }
+    }
+
+    /// Lane `i` of the lane buffers into `out[i]` (`rows × cols`), for every frequency.
+    fn unpack(&self, rows: usize, cols: usize, out: &mut [Vec<Vec<C64>>]) {
+        for (i, o) in out[..self.n].iter_mut().enumerate() {
+            for (a, row) in self.cols[..rows].iter().enumerate() {
+                for (b, z) in row[..cols].iter().enumerate() {
+                    o[a][b] = z.lane(i);
+                }
+            }
+        }
+    }
+
+    /// [`Factored::receptance_block`] at every frequency of the group: `out[i]` for the
+    /// `i`-th (each at least `points.len()` square).
+    pub fn receptance_block(&mut self, points: &[usize], out: &mut [Vec<Vec<C64>>]) -> Result<()> {
+        self.check()?;
+        if !self.in_lanes {
+            for (f, o) in self.single[..self.n].iter_mut().zip(out.iter_mut()) {
+                f.receptance_block(points, o)?;
+            }
+            return Ok(());
+        }
+        let m = points.len();
+        self.lane_buffers(m, m);
+        self.lanes.receptance_block_lanes(points, &mut self.cols)?;
+        self.unpack(m, m, out);
+        Ok(())
+    }
+
+    /// [`Factored::receptances`] at every frequency of the group: `out[i][s][t]` for the
+    /// `i`-th.
+    pub fn receptances(
+        &mut self,
+        sources: &[usize],
+        targets: &[usize],
+        out: &mut [Vec<Vec<C64>>],
+    ) -> Result<()> {
+        self.check()?;
+        if !self.in_lanes {
+            for (f, o) in self.single[..self.n].iter_mut().zip(out.iter_mut()) {
+                f.receptances(sources, targets, o)?;
+            }
+            return Ok(());
+        }
+        let (ns, nt) = (sources.len(), targets.len());
+        self.lane_buffers(ns, nt);
+        self.lanes
+            .receptances_lanes(sources, targets, &mut self.cols)?;
+        self.unpack(ns, nt, out);
+        Ok(())
     }
 }
 

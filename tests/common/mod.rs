@@ -80,3 +80,50 @@ pub fn max_rel(a: &[[C64; 2]; 2], b: &[[C64; 2]; 2]) -> f64 {
     }
     e
 }
+
+/// The two floats around the root of the determinant of the leading block (over `θ₀, w₁,
+/// θ₁`, real for the paper's lossless Euler rail) of `model`'s simply supported track with a
+/// point at `x_p` inside the first bay: `(lo, hi, pinned–clamped estimate)`, rad/s. The block LU's pivot is
+/// at rounding level at one of them, so the dense fallback answers there
+/// (`tests/track_exact.rs`, `tests/lanes.rs`).
+pub fn leading_block_root(
+    model: &sleeper_spacing::physics::model::Model,
+    x_p: f64,
+) -> (f64, f64, f64) {
+    use sleeper_spacing::physics::beam::euler_segment;
+    let x_s1 = model.layout.sleeper_positions()[0];
+    let ei = C64::new(model.rail.bending_stiffness(), 0.0);
+    let m = model.rail.mass_per_length_kg_per_m;
+    // det of the leading block over (θ0, w1, θ1): segments [0, x_p], [x_p, x_s1], w0 = 0.
+    let det = |omega: f64| -> f64 {
+        let k1 = euler_segment(ei, m, x_p, omega);
+        let k2 = euler_segment(ei, m, x_s1 - x_p, omega);
+        let a = [
+            [k1[1][1], k1[1][2], k1[1][3]],
+            [k1[2][1], k1[2][2] + k2[0][0], k1[2][3] + k2[0][1]],
+            [k1[3][1], k1[3][2] + k2[1][0], k1[3][3] + k2[1][1]],
+        ];
+        let d = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+        d.re
+    };
+    let w0 = (3.9266 / x_s1).powi(2) * (model.rail.bending_stiffness() / m).sqrt();
+    let (mut lo, mut hi) = (0.9 * w0, 1.1 * w0);
+    assert!(
+        det(lo).signum() != det(hi).signum(),
+        "no sign change around {w0}"
+    );
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if det(mid).signum() == det(lo).signum() {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    (lo, hi, w0)
+}

@@ -1,0 +1,212 @@
+//! The track solver in lanes (issue 11): [`FactoredLanes`] factorises up to `W` frequencies at
+//! once with the kernels of [`Factored`] written over lanes. Every lane must give the very
+//! bits of the one-frequency solve (the lane operations are the `num-complex` ones, in the
+//! same order, whatever vector instructions the CPU runs them in), and a group with a lane
+//! the elimination cannot take must fall back to one frequency at a time: the dense
+//! fallback, errors and all.
+
+mod common;
+
+use sleeper_spacing::physics::lanes::{self, cap_isa, Isa, W};
+use sleeper_spacing::physics::model::{
+    BeamTheory, Ends, Layout, Model, Rail, Support, SupportLayer,
+};
+use sleeper_spacing::physics::track::{Factored, FactoredLanes, Track, TrackPlan};
+use sleeper_spacing::C64;
+use std::f64::consts::PI;
+
+fn bits(z: C64) -> (u64, u64) {
+    (z.re.to_bits(), z.im.to_bits())
+}
+
+fn model(rail: Rail, support: Support, layout: Layout) -> Model {
+    Model {
+        rail,
+        support,
+        layout,
+        ..Model::default()
+    }
+}
+
+/// Tracks of every kind the solver distinguishes, each with points of every kind: on a
+/// node, a hair from one, inside a span near its end (same-span pairs), central in a span.
+fn cases() -> Vec<(&'static str, Track, Vec<f64>)> {
+    let two_layer = Support {
+        layer: Some(SupportLayer {
+            sleeper_mass_kg: 140.0,
+            stiffness_n_per_m: 1.0e8,
+            damping_n_s_per_m: 8.0e4,
+            pad_loss_factor: None,
+            loss_factor: Some(1.0),
+        }),
+        ..Support::default()
+    };
+    let timo = Rail {
+        theory: BeamTheory::Timoshenko,
+        ..Rail::uic60()
+    };
+    let periodic = Rail {
+        ends: Ends::Periodic,
+        ..Rail::default()
+    };
+    let paper = model(Rail::default(), Support::default(), Layout::new(50.0, 84));
+    let a = paper.layout.spacing();
+    let x1 = paper.layout.sleeper_positions()[40];
+    let pts = vec![
+        x1,
+        x1 + 1e-12,
+        x1 + 0.03 * a,
+        x1 + 0.05 * a,
+        x1 + 0.5 * a,
+        15.9,
+        18.4,
+        31.6,
+        34.1,
+        25.0,
+    ];
+    // an irregular layout: the paper's with every sleeper moved a little
+    let xs: Vec<f64> = paper
+        .layout
+        .sleeper_positions()
+        .iter()
+        .enumerate()
+        .map(|(i, x)| x + 0.01 * ((i * 7 % 11) as f64 / 11.0 - 0.5))
+        .collect();
+    vec![
+        (
+            "paper, simply supported",
+            Track::from_model(&paper),
+            pts.clone(),
+        ),
+        (
+            "paper, periodic ends",
+            Track::from_model(&model(periodic, Support::default(), Layout::new(50.0, 84))),
+            pts.clone(),
+        ),
+        (
+            "UIC60 Timoshenko, two-layer support",
+            Track::from_model(&model(timo, two_layer, Layout::new(72.6, 121))),
+            vec![36.6, 36.6 + 1e-9, 12.3, 60.05],
+        ),
+        (
+            "irregular layout",
+            Track::from_model(&model(
+                Rail::default(),
+                Support::default(),
+                Layout::with_positions(50.0, xs),
+            )),
+            pts,
+        ),
+    ]
+}
+
+/// Frequencies in groups of W, a partial group and a group of one; 0 Hz among them.
+fn groups() -> Vec<Vec<f64>> {
+    let f: Vec<f64> = (0..2 * W + 4).map(|i| 137.0 * i as f64 + 0.37).collect();
+    let mut g: Vec<Vec<f64>> = f.chunks(W).map(|c| c.to_vec()).collect();
+    g.push(vec![0.0]);
+    g.iter()
+        .map(|c| c.iter().map(|&f| 2.0 * PI * f).collect())
+        .collect()
+}
+
+fn compare(plan: &TrackPlan, n: usize, group: &[f64], what: &str) {
+    let points: Vec<usize> = (0..n).collect();
+    let mut lanes = FactoredLanes::empty(plan);
+    lanes.refactor(group).unwrap();
+    assert_eq!(lanes.len(), group.len());
+    let mut block = vec![vec![vec![C64::new(0.0, 0.0); n]; n]; W];
+    lanes.receptance_block(&points, &mut block).unwrap();
+    let sources = [n - 1, 0];
+    let mut rows = vec![vec![vec![C64::new(0.0, 0.0); n]; 2]; W];
+    lanes.receptances(&sources, &points, &mut rows).unwrap();
+    let mut fallbacks = 0;
+    for (i, &omega) in group.iter().enumerate() {
+        let mut one = Factored::empty(plan);
+        one.refactor(omega).unwrap();
+        fallbacks += usize::from(one.used_dense_fallback());
+        let mut want = vec![vec![C64::new(0.0, 0.0); n]; n];
+        one.receptance_block(&points, &mut want).unwrap();
+        let mut want_rows = vec![vec![C64::new(0.0, 0.0); n]; 2];
+        one.receptances(&sources, &points, &mut want_rows).unwrap();
+        for a in 0..n {
+            for b in 0..n {
+                assert_eq!(
+                    bits(block[i][a][b]),
+                    bits(want[a][b]),
+                    "{what}: block ({a}, {b}) at {omega} rad/s: {} vs {}",
+                    block[i][a][b],
+                    want[a][b]
+                );
+            }
+        }
+        for s in 0..2 {
+            for t in 0..n {
+                assert_eq!(
+                    bits(rows[i][s][t]),
+                    bits(want_rows[s][t]),
+                    "{what}: row {s}, {t}"
+                );
+            }
+        }
+    }
+    assert_eq!(lanes.dense_fallbacks(), fallbacks, "{what}");
+}
+
+/// In every instruction set this CPU has (the cap is global, but every set gives the same
+/// bits, so other tests running meanwhile are not affected).
+#[test]
+fn lanes_give_the_bits_of_one_frequency_at_a_time() {
+    for isa in [Isa::Baseline, Isa::Avx2, Isa::Avx512] {
+        cap_isa(isa);
+        eprintln!("lane kernels in {:?}", lanes::isa());
+        for (what, track, pts) in cases() {
+            let plan = track.plan(&pts).unwrap();
+            for g in groups() {
+                compare(&plan, pts.len(), &g, what);
+            }
+        }
+    }
+}
+
+/// A group holding the one frequency where the block LU's pivot is at rounding level
+/// (`tests/track_exact.rs`): the group falls back to one frequency at a time, so that lane
+/// gets the dense fallback and every other lane its block-LU bits.
+#[test]
+fn a_group_with_a_negligible_pivot_falls_back_whole() {
+    let m = Model {
+        layout: Layout::new(50.0, 83),
+        ..Model::default()
+    };
+    let x_p = 0.5 * m.layout.sleeper_positions()[0];
+    let plan = Track::from_model(&m).plan(&[x_p, 25.0]).unwrap();
+    let (lo, hi, _) = common::leading_block_root(&m, x_p);
+    let root = [lo, hi]
+        .into_iter()
+        .find(|&w| plan.factor(w).unwrap().used_dense_fallback())
+        .expect("block LU pivot never negligible at the root");
+    let mut group: Vec<f64> = (0..W).map(|i| root * (0.55 + 0.1 * i as f64)).collect();
+    group[3] = root;
+    let mut lanes = FactoredLanes::empty(&plan);
+    lanes.refactor(&group).unwrap();
+    assert_eq!(lanes.dense_fallbacks(), 1);
+    compare(&plan, 2, &group, "negligible pivot in lane 3");
+}
+
+/// What [`Factored::refactor`] refuses, a group refuses, naming the frequency; and a group
+/// holds 1..=W frequencies.
+#[test]
+fn bad_groups_are_refused() {
+    let m = Model::default();
+    let plan = Track::from_model(&m).plan(&[25.0]).unwrap();
+    let mut lanes = FactoredLanes::empty(&plan);
+    for bad in [f64::NAN, -1.0, f64::INFINITY] {
+        let e = lanes.refactor(&[10.0, bad]).unwrap_err().to_string();
+        assert!(e.contains("frequency"), "{e}");
+        let mut out = vec![vec![vec![C64::new(0.0, 0.0)]]; W];
+        assert!(lanes.receptance_block(&[0], &mut out).is_err());
+    }
+    assert!(lanes.refactor(&[]).is_err());
+    assert!(lanes.refactor(&[10.0; W + 1]).is_err());
+    assert!(lanes.refactor(&[10.0; W]).is_ok());
+}
