@@ -24,6 +24,7 @@ use crate::physics::coupled::MultiWorkspace;
 use crate::physics::coupled::Workspace;
 use crate::physics::lanes::W;
 use crate::physics::model::{LoadCase, Model};
+use crate::physics::spectra::Spectrum;
 use crate::physics::track::Track;
 use crate::physics::vehicle::{Mat4, VehicleModel};
 use crate::C64;
@@ -658,6 +659,13 @@ pub struct DesignResult {
     pub robust: Option<RobustStats>,
 }
 
+/// The weighted PSD scale `G_r(f, V)·w(f)` of spectrum `s` for statistic `stat`, at `f` Hz
+/// and `v` m/s.
+#[inline]
+fn weighted_input(s: &Spectrum, stat: Statistic, f: f64, v: f64) -> f64 {
+    s.temporal_psd(f, v) * stat.weight(f)
+}
+
 /// One car position's result: worst case, grid statistic per load and speed, refinements.
 type PositionResult = (Worst, Vec<Vec<f64>>, Vec<Refinement>);
 
@@ -670,6 +678,9 @@ pub struct Evaluator {
     loads: Vec<LoadCase>,
     /// Wheelset receptance per grid frequency and load: `a_w[k][l]`.
     a_w: Vec<Vec<Mat4>>,
+    /// The weighted input `G_r·w` of the base model's spectrum on the grid per envelope
+    /// speed: `inputs[speed index][k]` (the same for every design of that spectrum).
+    inputs: Vec<Vec<f64>>,
 }
 
 /// The irregularity must excite the band at every speed of the envelope: a spectrum that is
@@ -842,12 +853,24 @@ impl Evaluator {
                 })
                 .collect::<Result<Vec<_>>>()?
         };
+        let inputs = env
+            .speeds_kmh
+            .iter()
+            .map(|&v_kmh| {
+                let v = v_kmh / 3.6;
+                freqs
+                    .iter()
+                    .map(|&f| weighted_input(&base.irregularity, env.statistic, f, v))
+                    .collect()
+            })
+            .collect();
         Ok(Self {
             base: base.clone(),
             env: env.clone(),
             freqs,
             loads,
             a_w,
+            inputs,
         })
     }
 
@@ -1016,9 +1039,17 @@ impl Evaluator {
         let mut grid = vec![vec![0.0; speeds.len()]; nl];
         let mut combos: Vec<Combo> = Vec::with_capacity(nl * speeds.len());
         let mut bufs = vec![Vec::with_capacity(self.freqs.len()); nl];
+        // the input on the grid per speed: the evaluator's own for its model's spectrum
+        let same_input = model.irregularity == self.base.irregularity;
         for (si, &v_kmh) in speeds.iter().enumerate() {
-            let mut input = Vec::with_capacity(self.freqs.len());
-            scan.curves(v_kmh / 3.6, &mut input, &mut bufs)?;
+            let input = if same_input {
+                self.inputs[si].clone()
+            } else {
+                let mut input = Vec::with_capacity(self.freqs.len());
+                scan.grid_input(v_kmh / 3.6, &mut input);
+                input
+            };
+            scan.curves(v_kmh / 3.6, &input, &mut bufs)?;
             for (l, row) in grid.iter_mut().enumerate() {
                 let (value, k) = scan.grid_stat(&bufs[l]);
                 row[si] = value;
@@ -1325,7 +1356,7 @@ impl Scan<'_> {
     /// The (weighted) PSD scale `G_r(f, V)·w(f)`.
     #[inline]
     fn input(&self, f: f64, v: f64) -> f64 {
-        self.model.irregularity.temporal_psd(f, v) * self.ev.env.statistic.weight(f)
+        weighted_input(&self.model.irregularity, self.ev.env.statistic, f, v)
     }
 
     /// `G_r·w` on the grid at speed `v` m/s, into `out`.
@@ -1345,20 +1376,19 @@ impl Scan<'_> {
         [0.0, w[1] - w[0], w[2] - w[0], w[3] - w[0]]
     }
 
-    /// The weighted PSD on the grid for every load at speed `v` m/s (`out[l]`), and the
-    /// input `G_r·w` per grid frequency. Phases come from one recurrence shared by the loads.
-    fn curves(&self, v: f64, input: &mut Vec<f64>, out: &mut [Vec<f64>]) -> Result<()> {
+    /// The weighted PSD on the grid for every load at speed `v` m/s (`out[l]`) from the
+    /// input `G_r·w` per grid frequency at `v` ([`Scan::grid_input`]). Phases come from one
+    /// recurrence shared by the loads.
+    fn curves(&self, v: f64, input: &[f64], out: &mut [Vec<f64>]) -> Result<()> {
         let nl = self.nl();
         let freqs = &self.ev.freqs;
-        input.clear();
         for o in out.iter_mut() {
             o.clear();
         }
         let mut ph = Phases::new(self.dx(), v, freqs[0], self.ev.env.df_hz);
         for (k, &f) in freqs.iter().enumerate() {
             let p = ph.next_phases();
-            let g_in = self.input(f, v);
-            input.push(g_in);
+            let g_in = input[k];
             for (l, o) in out.iter_mut().enumerate() {
                 let t = &self.t[k * nl + l];
                 let h = t[0] + t[1] * p[1] + t[2] * p[2] + t[3] * p[3];

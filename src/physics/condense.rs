@@ -1145,11 +1145,18 @@ impl<'s> Solver<'s, CL> {
         self.dense = false;
         self.segs.clear();
         for &l in &sk.lengths {
-            let mut lanes = [SegBlocks::NAN; W];
-            for (s, &w) in lanes.iter_mut().zip(omegas) {
-                *s = sk.rail.segment_blocks(l, w).unwrap_or(SegBlocks::NAN);
+            let mut seg = SegBlocks {
+                k11: m2::zero(),
+                k12: m2::zero(),
+                k22: m2::zero(),
+            };
+            for (i, &w) in omegas.iter().enumerate() {
+                let one = sk.rail.segment_blocks(l, w).unwrap_or(SegBlocks::NAN);
+                set_lane(&mut seg.k11, i, &one.k11);
+                set_lane(&mut seg.k12, i, &one.k12);
+                set_lane(&mut seg.k22, i, &one.k22);
             }
-            self.segs.push(pack_seg(&lanes));
+            self.segs.push(seg);
         }
         let ks = CL::from_fn(|i| sk.support.dynamic_stiffness(omegas[i]));
         let ends = match sk.periodic.as_ref() {
@@ -1228,11 +1235,14 @@ fn pack(f: impl Fn(usize) -> Mat2) -> M2<CL> {
     std::array::from_fn(|a| std::array::from_fn(|b| CL::from_fn(|i| m[i][a][b])))
 }
 
-fn pack_seg(lanes: &[SegBlocks; W]) -> SegBlocks<CL> {
-    SegBlocks {
-        k11: pack(|i| lanes[i].k11),
-        k12: pack(|i| lanes[i].k12),
-        k22: pack(|i| lanes[i].k22),
+/// Lane `i` of a 2×2 block in lanes set to `m`.
+#[inline(always)]
+fn set_lane(l: &mut M2<CL>, i: usize, m: &Mat2) {
+    for a in 0..2 {
+        for b in 0..2 {
+            l[a][b].re[i] = m[a][b].re;
+            l[a][b].im[i] = m[a][b].im;
+        }
     }
 }
 
