@@ -27,10 +27,11 @@ use sleeper_spacing::design::objective::{Envelope, Evaluator, PositionLayout};
 use sleeper_spacing::physics::coupled::{
     speed_transfer, transfer_row, Coupled, LoadCoupling, TrackMethod,
 };
+use sleeper_spacing::physics::lanes::{cap_isa, Isa, W};
 use sleeper_spacing::physics::model::{
     BeamTheory, Layout, Model, Perturbation, Rail, Support, SupportLayer,
 };
-use sleeper_spacing::physics::track::{perturbed_track, Factored, Track};
+use sleeper_spacing::physics::track::{perturbed_track, Factored, FactoredLanes, Track};
 use sleeper_spacing::C64;
 use std::hint::black_box;
 
@@ -117,6 +118,33 @@ fn bench(c: &mut Criterion) {
             black_box(s)
         })
     });
+
+    // the same in lane groups of W frequencies (FactoredLanes), in each instruction set
+    let rolland_lanes = |isa: Isa| {
+        cap_isa(isa);
+        let plan = rtrack.plan(&[36.6]).unwrap();
+        let mut fact = FactoredLanes::empty(&plan);
+        let mut out = vec![vec![vec![C64::new(0.0, 0.0)]]; W];
+        let mut omegas = Vec::with_capacity(W);
+        let mut s = C64::new(0.0, 0.0);
+        for g in rfreqs.chunks(W) {
+            omegas.clear();
+            omegas.extend(g.iter().map(|&f| 2.0 * std::f64::consts::PI * f));
+            fact.refactor(&omegas).unwrap();
+            fact.receptances(&[0], &[0], &mut out).unwrap();
+            s += out[..g.len()].iter().map(|o| o[0][0]).sum::<C64>();
+        }
+        s
+    };
+    c.bench_function("rolland_1491_lanes", |b| {
+        b.iter(|| black_box(rolland_lanes(Isa::Avx2)))
+    });
+    let mut g = c.benchmark_group("lanes_isa_rolland_1491");
+    for (name, isa) in [("sse2", Isa::Baseline), ("avx2", Isa::Avx2)] {
+        g.bench_function(name, |b| b.iter(|| black_box(rolland_lanes(isa))));
+    }
+    g.finish();
+    cap_isa(Isa::Avx2);
 
     // issue 10: the objective of one non-periodic track, 16 positions along the middle 10 m
     let mut m91 = Model {

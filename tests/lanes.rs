@@ -157,7 +157,7 @@ fn compare(plan: &TrackPlan, n: usize, group: &[f64], what: &str) {
 /// bits, so other tests running meanwhile are not affected).
 #[test]
 fn lanes_give_the_bits_of_one_frequency_at_a_time() {
-    for isa in [Isa::Baseline, Isa::Avx2, Isa::Avx512] {
+    for isa in [Isa::Baseline, Isa::Avx2] {
         cap_isa(isa);
         eprintln!("lane kernels in {:?}", lanes::isa());
         for (what, track, pts) in cases() {

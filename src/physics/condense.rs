@@ -77,11 +77,11 @@ use crate::physics::periodic::{
 use crate::C64;
 
 /// Define `fn $name(args) -> R { body }` over `#[inline(always)]` lane kernels so that it
-/// runs compiled for AVX-512F or AVX2 when the running CPU has them (checked at run time,
-/// [`crate::physics::lanes::isa`]), else for the baseline (SSE2): three copies of the body, each with every kernel inlined
-/// into it. The lane kernels perform the same IEEE operations in every instruction set (no
-/// fused multiply–add: Rust never contracts), so the result is the same bits on every CPU;
-/// only the width of the vectors changes.
+/// runs compiled for AVX2 when the running CPU has it (checked at run time,
+/// [`crate::physics::lanes::isa`]), else for the baseline (SSE2): two copies of the body,
+/// each with every kernel inlined into it. The lane kernels perform the same IEEE operations
+/// in every instruction set (no fused multiply–add: Rust never contracts), so the result is
+/// the same bits on every CPU; only the width of the vectors changes.
 macro_rules! widest {
     ($(#[$m:meta])* fn $name:ident($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty $body:block) => {
         $(#[$m])*
@@ -90,20 +90,13 @@ macro_rules! widest {
             fn body($($arg: $ty),*) -> $ret $body
             #[cfg(target_arch = "x86_64")]
             {
-                #[target_feature(enable = "avx512f")]
-                fn avx512($($arg: $ty),*) -> $ret {
-                    body($($arg),*)
-                }
                 #[target_feature(enable = "avx2")]
                 fn avx2($($arg: $ty),*) -> $ret {
                     body($($arg),*)
                 }
-                match crate::physics::lanes::isa() {
-                    // SAFETY: `isa()` returns Avx512 only when the running CPU has AVX-512F.
-                    crate::physics::lanes::Isa::Avx512 => return unsafe { avx512($($arg),*) },
+                if crate::physics::lanes::isa() == crate::physics::lanes::Isa::Avx2 {
                     // SAFETY: `isa()` returns Avx2 only when the running CPU has AVX2.
-                    crate::physics::lanes::Isa::Avx2 => return unsafe { avx2($($arg),*) },
-                    crate::physics::lanes::Isa::Baseline => {}
+                    return unsafe { avx2($($arg),*) };
                 }
             }
             body($($arg),*)

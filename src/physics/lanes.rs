@@ -15,16 +15,19 @@ use crate::C64;
 use std::ops::{Add, AddAssign, Mul, Neg, Sub};
 use std::sync::atomic::{AtomicU8, Ordering};
 
-/// Frequencies per lane group (8 doubles: one AVX-512 register, two AVX2 or four SSE2 ones).
+/// Frequencies per lane group (8 doubles: two AVX2 registers, four SSE2 ones).
 pub const W: usize = 8;
 
 /// The vector instruction sets the lane kernels are compiled for, narrowest first.
+///
+/// AVX-512 is not among them: on this project's machine (Xeon @ 2.0 GHz) the lane kernels
+/// compiled for AVX-512F ran 20–25 % slower than for AVX2 (rolland's task 4.39 against
+/// 3.47 ms, the PSD curve 5.6 against 4.8 ms; README, "Lanes").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Isa {
     /// The target's baseline (SSE2 on x86-64).
     Baseline = 0,
     Avx2 = 1,
-    Avx512 = 2,
 }
 
 /// The widest instruction set allowed ([`cap_isa`]); `u8::MAX`: no cap.
@@ -42,9 +45,6 @@ pub fn isa() -> Isa {
     let cap = CAP.load(Ordering::Relaxed);
     #[cfg(target_arch = "x86_64")]
     {
-        if cap >= Isa::Avx512 as u8 && std::arch::is_x86_feature_detected!("avx512f") {
-            return Isa::Avx512;
-        }
         if cap >= Isa::Avx2 as u8 && std::arch::is_x86_feature_detected!("avx2") {
             return Isa::Avx2;
         }
