@@ -4,23 +4,16 @@
 //! dense faer LU, for Euler and Timoshenko rails, single- and two-layer supports, simply
 //! supported and periodic ends; irregular layouts are not condensed.
 
+mod common;
+
 use sleeper_spacing::physics::model::{
-    BeamTheory, Ends, Layout, Model, Rail, Support, SupportLayer,
+    BeamTheory, Ends, Layout, Model, Rail, Support,
 };
 use sleeper_spacing::physics::track::{Track, TrackPlan};
 use std::f64::consts::PI;
 
 fn layer() -> Support {
-    Support {
-        layer: Some(SupportLayer {
-            sleeper_mass_kg: 140.0,
-            stiffness_n_per_m: 1.0e8,
-            damping_n_s_per_m: 8.0e4,
-            pad_loss_factor: None,
-            loss_factor: Some(1.0),
-        }),
-        ..Support::default()
-    }
+    common::two_layer_support()
 }
 
 fn timoshenko() -> Rail {

@@ -9,7 +9,7 @@ mod common;
 
 use sleeper_spacing::physics::lanes::{self, cap_isa, Isa, W};
 use sleeper_spacing::physics::model::{
-    BeamTheory, Ends, Layout, Model, Rail, Support, SupportLayer,
+    BeamTheory, Ends, Layout, Model, Rail, Support,
 };
 use sleeper_spacing::physics::track::{Factored, FactoredLanes, Track, TrackPlan};
 use sleeper_spacing::C64;
@@ -31,16 +31,7 @@ fn model(rail: Rail, support: Support, layout: Layout) -> Model {
 /// Tracks of every kind the solver distinguishes, each with points of every kind: on a
 /// node, a hair from one, inside a span near its end (same-span pairs), central in a span.
 fn cases() -> Vec<(&'static str, Track, Vec<f64>)> {
-    let two_layer = Support {
-        layer: Some(SupportLayer {
-            sleeper_mass_kg: 140.0,
-            stiffness_n_per_m: 1.0e8,
-            damping_n_s_per_m: 8.0e4,
-            pad_loss_factor: None,
-            loss_factor: Some(1.0),
-        }),
-        ..Support::default()
-    };
+    let two_layer = common::two_layer_support();
     let timo = Rail {
         theory: BeamTheory::Timoshenko,
         ..Rail::uic60()

@@ -127,3 +127,19 @@ pub fn leading_block_root(
     }
     (lo, hi, w0)
 }
+
+/// The two-layer support of the condensed-run and lane tests: pad – 140 kg sleeper – layer
+/// (1e8 N/m, 8e4 N·s/m, loss factor 1).
+pub fn two_layer_support() -> sleeper_spacing::physics::model::Support {
+    use sleeper_spacing::physics::model::{Support, SupportLayer};
+    Support {
+        layer: Some(SupportLayer {
+            sleeper_mass_kg: 140.0,
+            stiffness_n_per_m: 1.0e8,
+            damping_n_s_per_m: 8.0e4,
+            pad_loss_factor: None,
+            loss_factor: Some(1.0),
+        }),
+        ..Support::default()
+    }
+}
