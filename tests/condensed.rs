@@ -6,9 +6,7 @@
 
 mod common;
 
-use sleeper_spacing::physics::model::{
-    BeamTheory, Ends, Layout, Model, Rail, Support,
-};
+use sleeper_spacing::physics::model::{BeamTheory, Ends, Layout, Model, Rail, Support};
 use sleeper_spacing::physics::track::{Track, TrackPlan};
 use std::f64::consts::PI;
 

@@ -8,9 +8,7 @@
 mod common;
 
 use sleeper_spacing::physics::lanes::{self, cap_isa, Isa, W};
-use sleeper_spacing::physics::model::{
-    BeamTheory, Ends, Layout, Model, Rail, Support,
-};
+use sleeper_spacing::physics::model::{BeamTheory, Ends, Layout, Model, Rail, Support};
 use sleeper_spacing::physics::track::{Factored, FactoredLanes, Track, TrackPlan};
 use sleeper_spacing::C64;
 use std::f64::consts::PI;

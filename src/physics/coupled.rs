@@ -405,12 +405,16 @@ pub struct Workspace<'p> {
 }
 
 impl Workspace<'_> {
-    /// How many factorisations of this workspace fell back to the dense pivoting solver.
+    /// How many factorisations of this workspace fell back to the dense pivoting solver
+    /// (one frequency at a time and in lane groups, each frequency counted once).
     pub fn dense_fallbacks(&self) -> usize {
         self.fallbacks
     }
 
-    /// Whether the last factorisation fell back to the dense pivoting solver.
+    /// Whether the last one-frequency factorisation ([`Coupled::track_receptances`],
+    /// [`Coupled::transfers`], [`Coupled::transfer_one`]) fell back to the dense pivoting
+    /// solver; lane groups ([`Coupled::for_each_transfers`]) count in
+    /// [`Workspace::dense_fallbacks`].
     pub fn used_dense_fallback(&self) -> bool {
         self.fact.used_dense_fallback()
     }
