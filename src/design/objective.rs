@@ -734,17 +734,27 @@ pub fn track_resonance(model: &Model, band: [f64; 2]) -> Result<Option<(f64, f64
         .min_by(|a, b| (a - l / 2.0).abs().total_cmp(&(b - l / 2.0).abs()))
         .unwrap_or(l / 2.0);
     let plan = track.plan(&[x])?;
-    let mut fac = crate::physics::track::Factored::empty(&plan);
-    let mut g = |f: f64| -> Result<f64> {
-        fac.refactor(2.0 * PI * f)?;
-        Ok(fac.receptance(0, 0)?.norm_sqr())
+    // |α(x, x)|² at each frequency, the track solved in lane groups (the bits of
+    // `Factored::receptance(0, 0)` one frequency at a time)
+    let mut fac = crate::physics::track::FactoredLanes::empty(&plan);
+    let mut out = vec![vec![vec![C64::new(0.0, 0.0)]]; W];
+    let mut omegas = Vec::with_capacity(W);
+    let mut g = |fs: &[f64]| -> Result<Vec<f64>> {
+        let mut a2 = Vec::with_capacity(fs.len());
+        for grp in fs.chunks(W) {
+            omegas.clear();
+            omegas.extend(grp.iter().map(|&f| 2.0 * PI * f));
+            fac.refactor(&omegas)?;
+            fac.receptances(&[0], &[0], &mut out)?;
+            a2.extend(out[..grp.len()].iter().map(|o| o[0][0].norm_sqr()));
+        }
+        Ok(a2)
     };
     let [lo, hi] = band;
     let step = 2.0_f64.min((hi - lo) / 8.0);
     let n = ((hi - lo) / step).floor() as usize;
-    let coarse: Vec<f64> = (0..=n)
-        .map(|i| g(lo + step * i as f64))
-        .collect::<Result<_>>()?;
+    let fs: Vec<f64> = (0..=n).map(|i| lo + step * i as f64).collect();
+    let coarse = g(&fs)?;
     let k = (0..coarse.len())
         .max_by(|&a, &b| coarse[a].total_cmp(&coarse[b]))
         .unwrap_or(0);
@@ -760,7 +770,7 @@ pub fn track_resonance(model: &Model, band: [f64; 2]) -> Result<Option<(f64, f64
         let b = (fk + half_width).min(hi);
         let m = ((b - a) / h).ceil() as usize;
         let fs: Vec<f64> = (0..=m).map(|i| a + (b - a) * i as f64 / m as f64).collect();
-        let gs: Vec<f64> = fs.iter().map(|&f| g(f)).collect::<Result<_>>()?;
+        let gs = g(&fs)?;
         let j = (0..gs.len())
             .max_by(|&p, &q| gs[p].total_cmp(&gs[q]))
             .unwrap_or(0);
