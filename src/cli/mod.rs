@@ -560,19 +560,10 @@ fn receptance(a: &ReceptanceArgs) -> Result<Vec<u8>, CliError> {
             }
             let plan = track.plan(&[a.at, from])?;
             let r = par_frequencies(a.common.threads, &freqs, |chunk| {
-                // lane groups of W frequencies: the bits of `receptance(0, 1)` one at a time
-                use crate::physics::lanes::W;
+                // in lane groups: the bits of `receptance(0, 1)` one frequency at a time
                 let mut fact = crate::physics::track::FactoredLanes::empty(&plan);
-                let mut out = vec![vec![vec![crate::C64::new(0.0, 0.0)]]; W];
-                let mut omegas = Vec::with_capacity(W);
                 let mut r = Vec::with_capacity(chunk.len());
-                for g in chunk.chunks(W) {
-                    omegas.clear();
-                    omegas.extend(g.iter().map(|&f| 2.0 * std::f64::consts::PI * f));
-                    fact.refactor(&omegas)?;
-                    fact.receptances(&[1], &[0], &mut out)?;
-                    r.extend(out[..g.len()].iter().map(|o| o[0][0]));
-                }
+                fact.for_each_receptances(chunk, &[1], &[0], |rows| r.push(rows[0][0]))?;
                 Ok(r)
             })?;
             rows.extend(freqs.iter().copied().zip(r));

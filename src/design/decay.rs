@@ -49,7 +49,6 @@ use std::f64::consts::PI;
 
 use crate::error::{Error, InvalidInput, Result};
 use crate::physics::coupled::{speed_transfer, Coupled};
-use crate::physics::lanes::W;
 use crate::physics::model::{Layout, Model};
 use crate::physics::track::{par_frequencies, FactoredLanes, Track};
 use crate::C64;
@@ -114,8 +113,6 @@ pub const TSI_VERTICAL_LIMIT_DB_PER_M: [(f64, f64); 14] = [
 
 /// R10 preferred mantissas of the nominal one-third-octave centres (ISO 266).
 const PREFERRED_MANTISSA: [f64; 10] = [1.0, 1.25, 1.6, 2.0, 2.5, 3.15, 4.0, 5.0, 6.3, 8.0];
-
-const Z: C64 = C64 { re: 0.0, im: 0.0 };
 
 // ───────────────────────────── one-third-octave bands ─────────────────────────────
 
@@ -558,22 +555,12 @@ pub fn en15461_track_at(
         .map(|(f, _)| f)
         .collect();
     let a2 = par_frequencies(&freqs, |chunk| {
-        // lane groups of W frequencies (the bits of one at a time)
+        // in lane groups (the bits of one frequency at a time)
         let mut fact = FactoredLanes::empty(&plan);
-        let mut cols = vec![vec![vec![Z; points.len()]]; W];
-        let mut omegas = Vec::with_capacity(W);
         let mut out = Vec::with_capacity(chunk.len());
-        for g in chunk.chunks(W) {
-            omegas.clear();
-            omegas.extend(g.iter().map(|&f| 2.0 * PI * f));
-            fact.refactor(&omegas)?;
-            fact.receptances(&[0], &targets, &mut cols)?;
-            out.extend(
-                cols[..g.len()]
-                    .iter()
-                    .map(|c| c[0].iter().map(|z| z.norm_sqr()).collect::<Vec<f64>>()),
-            );
-        }
+        fact.for_each_receptances(chunk, &[0], &targets, |rows| {
+            out.push(rows[0].iter().map(|z| z.norm_sqr()).collect::<Vec<f64>>())
+        })?;
         Ok(out)
     })?;
     let mut next = a2.into_iter();

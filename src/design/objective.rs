@@ -22,10 +22,9 @@ use crate::physics::coupled::Coupled;
 use crate::physics::coupled::MultiCoupled;
 use crate::physics::coupled::MultiWorkspace;
 use crate::physics::coupled::Workspace;
-use crate::physics::lanes::W;
 use crate::physics::model::{LoadCase, Model};
 use crate::physics::spectra::Spectrum;
-use crate::physics::track::Track;
+use crate::physics::track::{lane_groups, Track};
 use crate::physics::vehicle::{Mat4, VehicleModel};
 use crate::C64;
 
@@ -737,17 +736,9 @@ pub fn track_resonance(model: &Model, band: [f64; 2]) -> Result<Option<(f64, f64
     // |α(x, x)|² at each frequency, the track solved in lane groups (the bits of
     // `Factored::receptance(0, 0)` one frequency at a time)
     let mut fac = crate::physics::track::FactoredLanes::empty(&plan);
-    let mut out = vec![vec![vec![C64::new(0.0, 0.0)]]; W];
-    let mut omegas = Vec::with_capacity(W);
     let mut g = |fs: &[f64]| -> Result<Vec<f64>> {
         let mut a2 = Vec::with_capacity(fs.len());
-        for grp in fs.chunks(W) {
-            omegas.clear();
-            omegas.extend(grp.iter().map(|&f| 2.0 * PI * f));
-            fac.refactor(&omegas)?;
-            fac.receptances(&[0], &[0], &mut out)?;
-            a2.extend(out[..grp.len()].iter().map(|o| o[0][0].norm_sqr()));
-        }
+        fac.for_each_receptances(fs, &[0], &[0], |rows| a2.push(rows[0][0].norm_sqr()))?;
         Ok(a2)
     };
     let [lo, hi] = band;
@@ -954,17 +945,15 @@ impl Evaluator {
         let mut t: Vec<Vec<[C64; 4]>> = (0..np)
             .map(|_| Vec::with_capacity(self.freqs.len() * nl))
             .collect();
-        // the grid in lane groups of W frequencies (the same bits as one at a time)
-        let mut omegas = Vec::with_capacity(W);
-        for (g, fs) in self.freqs.chunks(W).enumerate() {
-            omegas.clear();
-            omegas.extend(fs.iter().map(|&f| 2.0 * PI * f));
-            mc.factor_lanes(&mut ws, &omegas)?;
-            let a_w = &self.a_w[g * W..g * W + fs.len()];
+        // the grid in lane groups (the same bits as one frequency at a time)
+        lane_groups(&self.freqs, |k, omegas| {
+            mc.factor_lanes(&mut ws, omegas)?;
+            let a_w = &self.a_w[k..k + omegas.len()];
             for (p, tp) in t.iter_mut().enumerate() {
                 mc.position_transfers_lanes(&mut ws, p, a_w, tp)?;
             }
-        }
+            Ok(())
+        })?;
         let ws = RefCell::new(ws);
         let mut per_position: Vec<Worst> = Vec::with_capacity(np);
         let mut grid = Vec::with_capacity(np);

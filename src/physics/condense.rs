@@ -742,8 +742,11 @@ impl Kernel for CL {
     }
 }
 
-/// What failed in an assembly (its [`Error::Numerical`] `what`).
-type Failed = &'static str;
+/// What failed in an assembly: the (`what`, `detail`) of its [`Error::Numerical`].
+type Failed = (&'static str, &'static str);
+
+/// The detail of a singular span-stiffness failure.
+const SINGULAR_SPAN: &str = "singular span stiffness (clamped–clamped resonance)";
 
 impl<'s, T: Kernel> Solver<'s, T> {
     /// Workspace for a skeleton, not yet factorised.
@@ -775,7 +778,7 @@ impl<'s, T: Kernel> Solver<'s, T> {
     #[inline(always)]
     fn assemble(&mut self, ks: T) -> std::result::Result<(), Failed> {
         let sk = self.sk;
-        const RUN: Failed = "condensed run of bays";
+        const RUN: Failed = ("condensed run of bays", SINGULAR_SPAN);
         for (table, &(len, scale, m)) in self.pow.iter_mut().zip(&sk.tables) {
             table.clear();
             table.push(self.segs[len]);
@@ -806,7 +809,7 @@ impl<'s, T: Kernel> Solver<'s, T> {
         for &(a, b) in &sk.kinds {
             let (pa, pb) = (&self.segs[a], &self.segs[b]);
             let s = m2::add(&pa.k22, &pb.k11);
-            let sinv = m2::inv_tol(&s, 1e-15).ok_or("point inside a span")?;
+            let sinv = m2::inv_tol(&s, 1e-15).ok_or(("point inside a span", SINGULAR_SPAN))?;
             let col = [sinv[0][0], sinv[1][0]];
             let left = mv(&pa.k12, &col);
             let right = mtv(&pb.k12, &col);
@@ -820,11 +823,12 @@ impl<'s, T: Kernel> Solver<'s, T> {
             let (PointAt::Span { kind: kp, .. }, PointAt::Span { kind: kq, .. }) =
                 (sk.points[p], sk.points[q])
             else {
-                return Err("point pairs");
+                return Err(("point pairs", "pair not in one span"));
             };
             let mseg = &self.segs[eps];
             let bq = &self.segs[sk.kinds[kq].1];
-            let t = m2::inv_tol(&m2::add(&mseg.k22, &bq.k11), 1e-15).ok_or("point pair")?;
+            let t = m2::inv_tol(&m2::add(&mseg.k22, &bq.k11), 1e-15)
+                .ok_or(("point pair", SINGULAR_SPAN))?;
             let rho = mv(&mseg.k12, &[t[0][0], t[1][0]]);
             let si = &self.kinds[kp].sinv;
             self.pair_g.push(-(si[0][0] * rho[0] + si[0][1] * rho[1]));
@@ -1074,17 +1078,8 @@ impl<'s> Solver<'s, C64> {
                 .map(|&l| sk.rail.segment_blocks(l, omega).unwrap_or(SegBlocks::NAN)),
         );
         let ks = sk.support.dynamic_stiffness(omega);
-        self.assemble(ks).map_err(|what| {
-            numerical(
-                omega,
-                what,
-                if what == "point pairs" {
-                    "pair not in one span"
-                } else {
-                    "singular span stiffness (clamped–clamped resonance)"
-                },
-            )
-        })?;
+        self.assemble(ks)
+            .map_err(|(what, detail)| numerical(omega, what, detail))?;
         apply_ends(
             &mut self.diag,
             &mut self.sup,
@@ -1155,14 +1150,17 @@ impl<'s> Solver<'s, CL> {
         let ends = match sk.periodic.as_ref() {
             None => None,
             Some(p) => {
-                let mut terms = [(m2::ZERO, m2::ZERO); W];
-                for (t, &w) in terms.iter_mut().zip(omegas) {
+                let (mut left, mut right) = (m2::zero(), m2::zero());
+                for (i, &w) in omegas.iter().enumerate() {
                     match end_terms(Some(p), &sk.rail, &sk.support, w) {
-                        Ok(Some(lr)) => *t = lr,
+                        Ok(Some((l, r))) => {
+                            set_lane(&mut left, i, &l);
+                            set_lane(&mut right, i, &r);
+                        }
                         _ => return Ok(false),
                     }
                 }
-                Some((pack(|i| terms[i].0), pack(|i| terms[i].1)))
+                Some((left, right))
             }
         };
         Ok(lanes_factor(self, ks, ends.as_ref()))
@@ -1219,13 +1217,6 @@ impl Solver<'_, CL> {
     ) -> Result<()> {
         lanes_receptances(self, sources, targets, out)
     }
-}
-
-/// A 2×2 block in lanes from one block per lane.
-#[inline(always)]
-fn pack(f: impl Fn(usize) -> Mat2) -> M2<CL> {
-    let m: [Mat2; W] = std::array::from_fn(f);
-    std::array::from_fn(|a| std::array::from_fn(|b| CL::from_fn(|i| m[i][a][b])))
 }
 
 /// Lane `i` of a 2×2 block in lanes set to `m`.

@@ -12,7 +12,7 @@ use crate::physics::contact::contact_stiffness;
 use crate::physics::lanes::W;
 use crate::physics::modal::ModalPlan;
 use crate::physics::model::{LoadCase, Model};
-use crate::physics::track::{Factored, FactoredLanes, Track, TrackPlan};
+use crate::physics::track::{lane_groups, Factored, FactoredLanes, Track, TrackPlan};
 use crate::physics::vehicle::{Mat4, VehicleModel};
 use crate::C64;
 
@@ -100,6 +100,22 @@ impl LoadCoupling {
             vehicle: VehicleModel::new(&model.vehicle, load.payload_kg),
             k_h: contact_stiffness(&model.contact, &model.vehicle, load.payload_kg),
         }
+    }
+
+    /// The transfer row ([`transfer_row`]) of this load for the track receptances `ar`,
+    /// `ao` and the wheelset receptance `aw` at `omega`, or a numerical error naming the load.
+    pub fn transfer(
+        &self,
+        ar: &[[C64; 4]; 4],
+        ao: &[C64; 4],
+        aw: &Mat4,
+        omega: f64,
+    ) -> Result<[C64; 4]> {
+        transfer_row(ar, ao, aw, self.k_h).ok_or_else(|| Error::Numerical {
+            what: "wheel–rail coupled solve",
+            frequency_hz: omega / (2.0 * std::f64::consts::PI),
+            detail: format!("singular coupled matrix for load {}", self.name),
+        })
     }
 
     /// Wheelset receptance at `omega`, or a numerical error naming the case.
@@ -219,6 +235,16 @@ impl Coupled {
         }
     }
 
+    /// `(α_R, α_o)` from the receptance block among the wheels and observation points
+    /// (`m[i][j] = α(x_i, x_j)`, wheels first).
+    fn block_receptances(&self, m: &[Vec<C64>]) -> TrackReceptances {
+        let ar = std::array::from_fn(|i| std::array::from_fn(|j| m[i][j]));
+        let ao = (0..self.obs_x.len())
+            .map(|o| std::array::from_fn(|j| m[4 + o][j]))
+            .collect();
+        (ar, ao)
+    }
+
     /// Track receptances at `omega`: `(α_R, α_o)` with `α_o[o][j] = α(x_o, x_j)`.
     pub fn track_receptances(
         &self,
@@ -239,12 +265,7 @@ impl Coupled {
         }
         // the symmetric block among wheels and observation points, each pair solved once
         ws.fact.receptance_block(&ws.points, &mut ws.cols)?;
-        let m = &ws.cols;
-        let ar = std::array::from_fn(|i| std::array::from_fn(|j| m[i][j]));
-        let ao = (0..self.obs_x.len())
-            .map(|o| std::array::from_fn(|j| m[4 + o][j]))
-            .collect();
-        Ok((ar, ao))
+        Ok(self.block_receptances(&ws.cols))
     }
 
     /// Transfer rows `t` for every load and observation point at `omega` rad/s. `a_w`, if
@@ -274,12 +295,7 @@ impl Coupled {
             };
             let mut rows = Vec::with_capacity(ao.len());
             for a in ao {
-                let t = transfer_row(ar, a, &aw, load.k_h).ok_or_else(|| Error::Numerical {
-                    what: "wheel–rail coupled solve",
-                    frequency_hz: omega / (2.0 * std::f64::consts::PI),
-                    detail: format!("singular coupled matrix for load {}", load.name),
-                })?;
-                rows.push(t);
+                rows.push(load.transfer(ar, a, &aw, omega)?);
             }
             out.push(rows);
         }
@@ -298,11 +314,7 @@ impl Coupled {
         let (ar, ao) = self.track_receptances(ws, omega)?;
         let l = &self.loads[load];
         let aw = l.wheelset_receptance(omega)?;
-        transfer_row(&ar, &ao[obs], &aw, l.k_h).ok_or_else(|| Error::Numerical {
-            what: "wheel–rail coupled solve",
-            frequency_hz: omega / (2.0 * std::f64::consts::PI),
-            detail: format!("singular coupled matrix for load {}", l.name),
-        })
+        l.transfer(&ar, &ao[obs], &aw, omega)
     }
 
     /// Rail displacement PSD `G_u(f) = |H|²·G_r(f)`, m²/Hz, at observation point `obs` for
@@ -335,18 +347,15 @@ impl Coupled {
         freqs_hz: &[f64],
         mut each: impl FnMut(f64, f64, &TransferSet) -> Result<()>,
     ) -> Result<()> {
-        let mut omegas = Vec::with_capacity(W);
         let mut recs: Vec<TrackReceptances> = Vec::with_capacity(W);
-        for g in freqs_hz.chunks(W) {
-            omegas.clear();
-            omegas.extend(g.iter().map(|&f| 2.0 * std::f64::consts::PI * f));
-            self.track_receptances_lanes(ws, &omegas, &mut recs)?;
-            for ((&f, &omega), rec) in g.iter().zip(&omegas).zip(&recs) {
+        lane_groups(freqs_hz, |k, omegas| {
+            self.track_receptances_lanes(ws, omegas, &mut recs)?;
+            for ((&f, &omega), rec) in freqs_hz[k..].iter().zip(omegas).zip(&recs) {
                 let t = self.transfers_from(rec, omega, None)?;
                 each(f, omega, &t)?;
             }
-        }
-        Ok(())
+            Ok(())
+        })
     }
 
     /// [`Coupled::track_receptances`] at the `1..=W` frequencies `omegas` rad/s, into `out`
@@ -368,11 +377,7 @@ impl Coupled {
         ws.fallbacks += ws.lanes.dense_fallbacks();
         ws.lanes.receptance_block(&ws.points, &mut ws.lane_cols)?;
         for m in &ws.lane_cols[..omegas.len()] {
-            let ar = std::array::from_fn(|i| std::array::from_fn(|j| m[i][j]));
-            let ao = (0..self.obs_x.len())
-                .map(|o| std::array::from_fn(|j| m[4 + o][j]))
-                .collect();
-            out.push((ar, ao));
+            out.push(self.block_receptances(m));
         }
         Ok(())
     }
@@ -534,10 +539,7 @@ impl MultiCoupled {
         let b = 5 * p;
         ws.fact
             .receptance_block(&[b, b + 1, b + 2, b + 3, b + 4], &mut ws.cols)?;
-        let m = &ws.cols;
-        let ar = std::array::from_fn(|i| std::array::from_fn(|j| m[i][j]));
-        let ao = std::array::from_fn(|j| m[4][j]);
-        Ok((ar, ao))
+        Ok(position_block(&ws.cols))
     }
 
     /// The transfer row of position `p` and every load from the current factorisation,
@@ -553,12 +555,7 @@ impl MultiCoupled {
     ) -> Result<()> {
         let (ar, ao) = self.position_receptances(ws, p)?;
         for (load, aw) in self.loads.iter().zip(a_w) {
-            let t = transfer_row(&ar, &ao, aw, load.k_h).ok_or_else(|| Error::Numerical {
-                what: "wheel–rail coupled solve",
-                frequency_hz: omega / (2.0 * std::f64::consts::PI),
-                detail: format!("singular coupled matrix for load {}", load.name),
-            })?;
-            out.push(t);
+            out.push(load.transfer(&ar, &ao, aw, omega)?);
         }
         Ok(())
     }
@@ -586,15 +583,9 @@ impl MultiCoupled {
         ws.lanes
             .receptance_block(&[b, b + 1, b + 2, b + 3, b + 4], &mut ws.lane_cols)?;
         for (i, m) in ws.lane_cols[..ws.lanes.len()].iter().enumerate() {
-            let ar = std::array::from_fn(|r| std::array::from_fn(|c| m[r][c]));
-            let ao = std::array::from_fn(|j| m[4][j]);
+            let (ar, ao) = position_block(m);
             for (load, aw) in self.loads.iter().zip(&a_w[i]) {
-                let t = transfer_row(&ar, &ao, aw, load.k_h).ok_or_else(|| Error::Numerical {
-                    what: "wheel–rail coupled solve",
-                    frequency_hz: ws.lanes.omega(i) / (2.0 * std::f64::consts::PI),
-                    detail: format!("singular coupled matrix for load {}", load.name),
-                })?;
-                out.push(t);
+                out.push(load.transfer(&ar, &ao, aw, ws.lanes.omega(i))?);
             }
         }
         Ok(())
@@ -613,12 +604,16 @@ impl MultiCoupled {
         let (ar, ao) = self.position_receptances(ws, p)?;
         let l = &self.loads[load];
         let aw = l.wheelset_receptance(omega)?;
-        transfer_row(&ar, &ao, &aw, l.k_h).ok_or_else(|| Error::Numerical {
-            what: "wheel–rail coupled solve",
-            frequency_hz: omega / (2.0 * std::f64::consts::PI),
-            detail: format!("singular coupled matrix for load {}", l.name),
-        })
+        l.transfer(&ar, &ao, &aw, omega)
     }
+}
+
+/// `(α_R, α_o)` of one car position from its 5×5 receptance block (wheels, then the
+/// observation point).
+fn position_block(m: &[Vec<C64>]) -> ([[C64; 4]; 4], [C64; 4]) {
+    let ar = std::array::from_fn(|i| std::array::from_fn(|j| m[i][j]));
+    let ao = std::array::from_fn(|j| m[4][j]);
+    (ar, ao)
 }
 
 /// Per-thread buffers for [`MultiCoupled`].

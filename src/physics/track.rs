@@ -477,6 +477,21 @@ impl<'p> Factored<'p> {
     }
 }
 
+/// `each(k, ω)` for each lane group of up to [`W`] consecutive frequencies of `freqs_hz` Hz,
+/// in order: `k` the index of the group's first frequency, `ω` its angular frequencies, rad/s.
+pub fn lane_groups(
+    freqs_hz: &[f64],
+    mut each: impl FnMut(usize, &[f64]) -> Result<()>,
+) -> Result<()> {
+    let mut omegas = Vec::with_capacity(W);
+    for (g, fs) in freqs_hz.chunks(W).enumerate() {
+        omegas.clear();
+        omegas.extend(fs.iter().map(|&f| 2.0 * std::f64::consts::PI * f));
+        each(g * W, &omegas)?;
+    }
+    Ok(())
+}
+
 /// [`Factored`] at up to [`W`] frequencies at once (issue 11): one lane group of the
 /// condensed solver ([`Solver::refactor_lanes`]), whose every lane gives the bits of
 /// [`Factored::refactor`] and [`Factored::receptance_block`] at its frequency. A group that
@@ -627,6 +642,24 @@ impl<'p> FactoredLanes<'p> {
             .receptances_lanes(sources, targets, &mut self.cols)?;
         self.unpack(ns, nt, out);
         Ok(())
+    }
+
+    /// [`Factored::receptances`] at each frequency of `freqs_hz` Hz in order, in lane groups
+    /// ([`lane_groups`]): `each(rows)` with `rows[s][t] = α(x_targets[t], x_sources[s])`.
+    pub fn for_each_receptances(
+        &mut self,
+        freqs_hz: &[f64],
+        sources: &[usize],
+        targets: &[usize],
+        mut each: impl FnMut(&[Vec<C64>]),
+    ) -> Result<()> {
+        let mut out = vec![vec![vec![C64::new(0.0, 0.0); targets.len()]; sources.len()]; W];
+        lane_groups(freqs_hz, |_, omegas| {
+            self.refactor(omegas)?;
+            self.receptances(sources, targets, &mut out)?;
+            out[..omegas.len()].iter().for_each(|rows| each(rows));
+            Ok(())
+        })
     }
 }
 
