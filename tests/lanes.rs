@@ -158,6 +158,84 @@ fn lanes_give_the_bits_of_one_frequency_at_a_time() {
     }
 }
 
+/// The span stiffnesses in lanes ([`Rail::segment_blocks_lanes`]) give the bits of
+/// [`Rail::segment_blocks`] lane by lane, for Euler and Timoshenko rails with and without a
+/// loss factor, short to long segments, and groups that straddle every switch of form: the
+/// power series against the closed forms (Euler `|q| = 1`, Timoshenko `max|r|·x² = 4`), and
+/// the Timoshenko pieces (`2^k` halvings where the growth passes `2·2^(k−1)`).
+#[test]
+fn segments_in_lanes_give_the_bits_of_one_frequency() {
+    let timo = Rail {
+        theory: BeamTheory::Timoshenko,
+        ..Rail::uic60()
+    };
+    let rails = [
+        ("paper Euler", Rail::default()),
+        (
+            "Euler with loss",
+            Rail {
+                loss_factor: 0.02,
+                ..Rail::default()
+            },
+        ),
+        ("UIC60 Timoshenko", timo.clone()),
+        (
+            "Timoshenko with loss",
+            Rail {
+                loss_factor: 0.05,
+                ..timo
+            },
+        ),
+    ];
+    let lengths = [0.02, 0.15, 0.3, 0.6, 1.7, 6.0];
+    let mut switches = 0usize;
+    let mut lanes = Vec::new();
+    for (what, rail) in &rails {
+        // 0 to 8000 Hz in steps of 3.7 Hz, groups of 8: each switch of form is straddled by
+        // some group for some length (counted below); all lengths of a group at once, as the
+        // solver asks for them
+        for g in (0..270).map(|k| k * W) {
+            let omegas: [f64; W] = std::array::from_fn(|i| 2.0 * PI * 3.7 * (g + i) as f64);
+            rail.segment_blocks_lanes(&lengths, &omegas, &mut lanes);
+            assert_eq!(lanes.len(), lengths.len());
+            for (&l, seg) in lengths.iter().zip(&lanes) {
+                for (i, &w) in omegas.iter().enumerate() {
+                    let one = rail
+                        .segment_blocks(l, w)
+                        .unwrap_or(sleeper_spacing::physics::beam::SegBlocks::NAN);
+                    for (blk, lb) in [
+                        (&one.k11, &seg.k11),
+                        (&one.k12, &seg.k12),
+                        (&one.k22, &seg.k22),
+                    ] {
+                        for a in 0..2 {
+                            for b in 0..2 {
+                                let (x, y) = (blk[a][b], lb[a][b].lane(i));
+                                assert!(
+                                    bits(x) == bits(y) || (x.is_nan() && y.is_nan()),
+                                    "{what}, l = {l} m, {} Hz: {x} one at a time, {y} in lanes",
+                                    w / (2.0 * PI)
+                                );
+                            }
+                        }
+                    }
+                }
+                // a group whose lanes differ in form (Euler's `q`, about)
+                let q = |w: f64| {
+                    rail.mass_per_length_kg_per_m * w * w * l.powi(4) / rail.bending_stiffness()
+                };
+                if q(omegas[0]) < 1.0 && q(omegas[W - 1]) >= 1.0 {
+                    switches += 1;
+                }
+            }
+        }
+    }
+    assert!(
+        switches >= 4,
+        "series/closed switches straddled: {switches}"
+    );
+}
+
 /// A group holding the one frequency where the block LU's pivot is at rounding level
 /// (`tests/track_exact.rs`): the group falls back to one frequency at a time, so that lane
 /// gets the dense fallback and every other lane its block-LU bits.

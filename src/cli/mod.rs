@@ -550,8 +550,15 @@ fn receptance(a: &ReceptanceArgs) -> Result<Vec<u8>, CliError> {
     check_on_rail("--from", from, l)?;
     let freqs = frequency_grid(a.common.fmin, a.common.fmax, a.common.df, true)?;
     let track = Track::from_model(&model);
-    let mut rows = Vec::with_capacity(freqs.len());
-    match a.method {
+    // Each chunk of frequencies is solved and written on its worker (the text of a row does
+    // not depend on the chunking), then the chunks are joined in order.
+    use std::fmt::Write as _;
+    let row = |out: &mut String, f: f64, r: &crate::C64| -> crate::error::Result<()> {
+        crate::physics::coupled::finite_or_err(r.norm(), f, "receptance")?;
+        let _ = writeln!(out, "{f},{:e},{:e},{:e}", r.re, r.im, r.norm());
+        Ok(())
+    };
+    let parts = match a.method {
         Method::Exact => {
             if a.modes.is_some() {
                 return Err(CliError::input(
@@ -559,14 +566,13 @@ fn receptance(a: &ReceptanceArgs) -> Result<Vec<u8>, CliError> {
                 ));
             }
             let plan = track.plan(&[a.at, from])?;
-            let r = par_frequencies(a.common.threads, &freqs, |chunk| {
+            par_csv(a.common.threads, &freqs, 64, row, |chunk| {
                 // in lane groups: the bits of `receptance(0, 1)` one frequency at a time
                 let mut fact = crate::physics::track::FactoredLanes::empty(&plan);
                 let mut r = Vec::with_capacity(chunk.len());
                 fact.for_each_receptances(chunk, &[1], &[0], |rows| r.push(rows[0][0]))?;
                 Ok(r)
-            })?;
-            rows.extend(freqs.iter().copied().zip(r));
+            })?
         }
         Method::Modal => {
             let modes = a.modes.unwrap_or(2 * model.layout.sleepers);
@@ -574,24 +580,18 @@ fn receptance(a: &ReceptanceArgs) -> Result<Vec<u8>, CliError> {
                 return Err(CliError::input("--modes: must be at least 1, got 0"));
             }
             let plan = ModalPlan::new(&track, modes, &[a.at, from])?;
-            let r = par_frequencies(a.common.threads, &freqs, |chunk| {
+            par_csv(a.common.threads, &freqs, 64, row, |chunk| {
                 chunk
                     .iter()
                     .map(|&f| Ok(plan.receptances(2.0 * std::f64::consts::PI * f)?[(0, 1)]))
                     .collect()
-            })?;
-            rows.extend(freqs.iter().copied().zip(r));
+            })?
         }
-    }
-    use std::fmt::Write as _;
-    let mut out = String::with_capacity(rows.len() * 64);
-    out.push_str("frequency_hz,re_m_per_n,im_m_per_n,abs_m_per_n\n");
-    for (f, r) in rows {
-        crate::physics::coupled::finite_or_err(r.norm(), f, "receptance")?;
-        // written in place (no String per row); writing to a String cannot fail
-        let _ = writeln!(out, "{f},{:e},{:e},{:e}", r.re, r.im, r.norm());
-    }
-    Ok(out.into_bytes())
+    };
+    Ok(joined_csv(
+        "frequency_hz,re_m_per_n,im_m_per_n,abs_m_per_n\n",
+        parts,
+    )?)
 }
 
 fn psd(a: &PsdArgs) -> Result<Vec<u8>, CliError> {
@@ -627,16 +627,15 @@ fn psd(a: &PsdArgs) -> Result<Vec<u8>, CliError> {
     let freqs = frequency_grid(a.common.fmin, a.common.fmax, a.common.df, false)?;
     let coupled = Coupled::new(&model, x_v, &[x_o], &[load])?;
     let speed = a.speed / 3.6;
-    let g = par_frequencies(a.common.threads, &freqs, |chunk| {
+    use std::fmt::Write as _;
+    let row = |out: &mut String, f: f64, g: &f64| -> crate::error::Result<()> {
+        let _ = writeln!(out, "{f},{g:e}");
+        Ok(())
+    };
+    let parts = par_csv(a.common.threads, &freqs, 32, row, |chunk| {
         coupled.psd_curve(&model, chunk, speed, 0, 0)
     })?;
-    use std::fmt::Write as _;
-    let mut out = String::with_capacity(freqs.len() * 32);
-    out.push_str("frequency_hz,psd_m2_per_hz\n");
-    for (f, g) in freqs.iter().zip(g) {
-        let _ = writeln!(out, "{f},{g:e}");
-    }
-    Ok(out.into_bytes())
+    Ok(joined_csv("frequency_hz,psd_m2_per_hz\n", parts)?)
 }
 
 /// Parse `FROM..TO` (inclusive integers) or a comma list of integers.
@@ -994,18 +993,50 @@ fn decay_cmd(a: &DecayArgs) -> Result<Vec<u8>, CliError> {
     Ok(crate::design::decay::decay_csv(&bands).into_bytes())
 }
 
-/// Map `f` over `freqs` in ordered chunks on `threads` workers (or the global pool) and
-/// concatenate: each chunk is computed exactly as a serial loop would, so the result does not
-/// depend on the thread count.
-fn par_frequencies<T: Send>(
+/// One chunk of CSV rows ([`par_csv`]): the text of its rows up to the first row that
+/// failed, and that row's error.
+type CsvPart = (String, Option<crate::error::Error>);
+
+/// Solve `freqs` in ordered chunks on `threads` workers (or the global pool) with `solve`,
+/// and write each chunk's rows (`row`, about `row_bytes` each) on the worker that solved
+/// it: the CSV text of a row does not depend on the chunking, so the joined text
+/// ([`joined_csv`]) is the same for every thread count. An error of `solve` is returned at
+/// once; an error of `row` is kept with its chunk so that [`joined_csv`] reports the
+/// first failing row in frequency order, as a serial loop would.
+fn par_csv<T>(
     threads: Option<usize>,
     freqs: &[f64],
-    f: impl Fn(&[f64]) -> crate::error::Result<Vec<T>> + Sync,
-) -> Result<Vec<T>, CliError> {
-    let f = &f;
+    row_bytes: usize,
+    row: impl Fn(&mut String, f64, &T) -> crate::error::Result<()> + Sync,
+    solve: impl Fn(&[f64]) -> crate::error::Result<Vec<T>> + Sync,
+) -> Result<Vec<CsvPart>, CliError> {
+    let chunk = |fs: &[f64]| -> crate::error::Result<Vec<CsvPart>> {
+        let values = solve(fs)?;
+        let mut text = String::with_capacity(fs.len() * row_bytes);
+        for (&f, v) in fs.iter().zip(&values) {
+            if let Err(e) = row(&mut text, f, v) {
+                return Ok(vec![(text, Some(e))]);
+            }
+        }
+        Ok(vec![(text, None)])
+    };
     Ok(with_threads(threads, || {
-        crate::physics::track::par_frequencies(freqs, f)
+        crate::physics::track::par_frequencies(freqs, chunk)
     })??)
+}
+
+/// `header` and the chunks of [`par_csv`] in order, or the first failing row's error.
+fn joined_csv(header: &str, parts: Vec<CsvPart>) -> crate::error::Result<Vec<u8>> {
+    let len = header.len() + parts.iter().map(|(t, _)| t.len()).sum::<usize>();
+    let mut out = String::with_capacity(len);
+    out.push_str(header);
+    for (text, failed) in parts {
+        if let Some(e) = failed {
+            return Err(e);
+        }
+        out.push_str(&text);
+    }
+    Ok(out.into_bytes())
 }
 
 /// Decay-rate check of one count: EN 15461 mean over the bands inside the objective band,
@@ -1437,4 +1468,55 @@ fn merge_cmd(a: &MergeArgs) -> Result<Vec<u8>, CliError> {
         crate::study::batch::merge(&studies, &a.from, &a.out, &render_files)
     })??;
     Ok(summary_text(&summary, &a.out).into_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{joined_csv, par_csv};
+    use std::fmt::Write as _;
+
+    /// Rows written on the workers join to the serial text for every thread count, and a
+    /// failing row is reported as a serial loop would: the first in frequency order, even
+    /// when a later chunk fails too and finishes first.
+    #[test]
+    fn par_csv_joins_in_order_and_reports_the_first_failing_row() {
+        let freqs: Vec<f64> = (0..1000).map(|i| i as f64 * 0.5).collect();
+        let solve = |fs: &[f64]| Ok(fs.iter().map(|f| f * f).collect::<Vec<f64>>());
+        let ok = |out: &mut String, f: f64, v: &f64| -> crate::error::Result<()> {
+            let _ = writeln!(out, "{f},{v:e}");
+            Ok(())
+        };
+        let mut serial = String::from("h\n");
+        for &f in &freqs {
+            let _ = writeln!(serial, "{f},{:e}", f * f);
+        }
+        for threads in [1, 2, 3] {
+            let parts = par_csv(Some(threads), &freqs, 16, ok, solve).expect("solves");
+            assert!(
+                threads == 1 || parts.len() > 1,
+                "{threads} threads: one chunk"
+            );
+            let text = joined_csv("h\n", parts).expect("no failing row");
+            assert_eq!(text, serial.as_bytes(), "{threads} threads");
+        }
+        let failing = |out: &mut String, f: f64, v: &f64| -> crate::error::Result<()> {
+            if f.to_bits() == 100f64.to_bits() || f.to_bits() == 450f64.to_bits() {
+                return crate::physics::coupled::finite_or_err(f64::NAN, f, "row").map(|_| ());
+            }
+            ok(out, f, v)
+        };
+        for threads in [1, 2] {
+            let parts = par_csv(Some(threads), &freqs, 16, failing, solve).expect("solves");
+            match joined_csv("h\n", parts) {
+                Err(crate::error::Error::Numerical { frequency_hz, .. }) => {
+                    assert_eq!(
+                        frequency_hz.to_bits(),
+                        100f64.to_bits(),
+                        "{threads} threads"
+                    )
+                }
+                other => panic!("{threads} threads: expected the row at 100 Hz, got {other:?}"),
+            }
+        }
+    }
 }

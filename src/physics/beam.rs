@@ -71,7 +71,7 @@
 //!   segment with `max Re(√r)·l > 2` is split into `2ᵏ` equal pieces and the pieces are joined
 //!   by `k` exact doublings (condensing the middle node), which is well conditioned.
 
-use crate::physics::lanes::Cx;
+use crate::physics::lanes::{Cx, CL, W};
 use crate::C64;
 
 /// 4×4 complex segment stiffness, row-major over `(w₁, θ₁, w₂, θ₂)`.
@@ -91,33 +91,35 @@ pub fn cubic_element(ei: f64, l: f64) -> [[f64; 4]; 4] {
 
 /// The seven distinct dimensionless ratios of the exact stiffness, each a function of
 /// `q = β⁴`: `k11 = p1/d`, `k12 = l·p2/d`, `k13 = −q1/d`, `k14 = l·q2/d`, `k22 = l²·p3/d`,
-/// `k24 = l²·q3/d` (times `EI/l³`).
-struct Ratios {
-    p1: C64,
-    p2: C64,
-    p3: C64,
-    q1: C64,
-    q2: C64,
-    q3: C64,
-    d: C64,
+/// `k24 = l²·q3/d` (times `EI/l³`). Generic over [`Cx`]: one frequency or a lane group.
+struct Ratios<T: Cx = C64> {
+    p1: T,
+    p2: T,
+    p3: T,
+    q1: T,
+    q2: T,
+    q3: T,
+    d: T,
 }
 
 /// `|q|` below which the power series is used.
 const SERIES_LIMIT: f64 = 1.0;
 
-fn ratios_series(q: C64) -> Ratios {
+/// Pure arithmetic (no library function), so a lane group gives the bits of one frequency.
+#[inline(always)]
+fn ratios_series<T: Cx>(q: T) -> Ratios<T> {
     // Σ_j a_j (±4q)^j / (4j+r)!, accumulated term by term; 14 terms give < 1e-30 for |q| < 1.
     let mut r = Ratios {
-        p1: C64::new(0.0, 0.0),
-        p2: C64::new(0.0, 0.0),
-        p3: C64::new(0.0, 0.0),
-        q1: C64::new(0.0, 0.0),
-        q2: C64::new(0.0, 0.0),
-        q3: C64::new(0.0, 0.0),
-        d: C64::new(0.0, 0.0),
+        p1: T::ZERO,
+        p2: T::ZERO,
+        p3: T::ZERO,
+        q1: T::ZERO,
+        q2: T::ZERO,
+        q3: T::ZERO,
+        d: T::ZERO,
     };
-    let mut alt = C64::new(1.0, 0.0); // (−4q)^j
-    let mut pos = C64::new(1.0, 0.0); // q^j
+    let mut alt = T::ONE; // (−4q)^j
+    let mut pos = T::ONE; // q^j
     let mut fact = 1.0_f64; // (4j)!
     for j in 0..14u32 {
         let n = 4.0 * j as f64;
@@ -132,8 +134,9 @@ fn ratios_series(q: C64) -> Ratios {
         r.q1 += pos * (2.0 / f1);
         r.q2 += pos * (2.0 / f2);
         r.q3 += pos * (2.0 / f3);
-        alt *= q * -4.0;
-        pos *= q;
+        // `a = a·b`: the bits of num-complex's `a *= b` (the same two products summed)
+        alt = alt * (q * -4.0);
+        pos = pos * q;
         fact = f4;
     }
     r
@@ -201,7 +204,8 @@ pub fn euler_segment(ei: C64, m: f64, l: f64, omega: f64) -> Seg4 {
 /// The six distinct entries `(k11, k12, k13, k14, k22, k24)` of an Euler segment as blocks:
 /// `K = [[k11, k12, k13, k14], [k12, k22, −k14, k24], [k13, −k14, k11, −k12], [k14, k24,
 /// −k12, k22]]`.
-fn euler_entries_to_blocks(k: [C64; 6]) -> SegBlocks {
+#[inline(always)]
+fn euler_entries_to_blocks<T: Cx>(k: [T; 6]) -> SegBlocks<T> {
     let [k11, k12, k13, k14, k22, k24] = k;
     SegBlocks {
         k11: [[k11, k12], [k12, k22]],
@@ -212,24 +216,71 @@ fn euler_entries_to_blocks(k: [C64; 6]) -> SegBlocks {
 
 /// [`euler_segment`] as 2×2 blocks (what the track solver assembles; no 4×4 round trip).
 pub fn euler_blocks(ei: C64, m: f64, l: f64, omega: f64) -> SegBlocks {
+    euler_blocks_of(ei, l, euler_form(ei, m, l, omega))
+}
+
+/// [`euler_blocks`] of a lane group (`omegas` rad/s, lane by lane): the very bits of
+/// [`euler_blocks`] at each frequency. A group whose lanes all take the power series (no
+/// library function) computes it in lanes; any other group, lane by lane.
+#[inline(always)]
+pub fn euler_blocks_lanes(ei: C64, m: f64, l: f64, omegas: &[f64; W]) -> SegBlocks<CL> {
+    let forms: [EulerForm; W] = std::array::from_fn(|i| euler_form(ei, m, l, omegas[i]));
+    if forms.iter().all(|f| matches!(f, EulerForm::Series(_))) {
+        let q = CL::from_fn(|i| match forms[i] {
+            EulerForm::Series(q) => q,
+            _ => C64::NAN,
+        });
+        return euler_from_ratios(ei, l, ratios_series(q));
+    }
+    pack_lanes(|i| euler_blocks_of(ei, l, forms[i]))
+}
+
+/// Which form an Euler segment's stiffness takes at one frequency, with its
+/// `q = mω²l⁴/EI`.
+#[derive(Debug, Clone, Copy)]
+enum EulerForm {
+    /// Real `EI` and `q ≥` [`SERIES_LIMIT`]: real arithmetic ([`euler_blocks_real`]).
+    Real(f64),
+    /// `|q| <` [`SERIES_LIMIT`]: the power series ([`ratios_series`]).
+    Series(C64),
+    /// The complex closed form ([`ratios_closed_real`] for real positive `q`).
+    Closed(C64),
+}
+
+fn euler_form(ei: C64, m: f64, l: f64, omega: f64) -> EulerForm {
     if ei.im == 0.0 {
         // No rail loss above the series range: every quantity is real, so real arithmetic
         // (the same formulas; round-off only differs from the complex path).
         let q = m * omega * omega * l.powi(4) / ei.re;
         if q >= SERIES_LIMIT {
-            return euler_blocks_real(ei.re, q, l);
+            return EulerForm::Real(q);
         }
     }
     let q = C64::new(m * omega * omega * l.powi(4), 0.0) / ei;
-    let r = if q.norm() < SERIES_LIMIT {
-        ratios_series(q)
-    } else if q.im == 0.0 && q.re > 0.0 {
-        ratios_closed_real(q.re)
+    if q.norm() < SERIES_LIMIT {
+        EulerForm::Series(q)
     } else {
-        ratios_closed(q)
-    };
-    let k = ei / (l * l * l);
-    let inv_d = C64::new(1.0, 0.0) / r.d;
+        EulerForm::Closed(q)
+    }
+}
+
+/// An Euler segment's blocks in the form `form` ([`euler_form`]).
+fn euler_blocks_of(ei: C64, l: f64, form: EulerForm) -> SegBlocks {
+    match form {
+        EulerForm::Real(q) => euler_blocks_real(ei.re, q, l),
+        EulerForm::Series(q) => euler_from_ratios(ei, l, ratios_series(q)),
+        EulerForm::Closed(q) if q.im == 0.0 && q.re > 0.0 => {
+            euler_from_ratios(ei, l, ratios_closed_real(q.re))
+        }
+        EulerForm::Closed(q) => euler_from_ratios(ei, l, ratios_closed(q)),
+    }
+}
+
+/// The blocks of an Euler segment from its [`Ratios`].
+#[inline(always)]
+fn euler_from_ratios<T: Cx>(ei: C64, l: f64, r: Ratios<T>) -> SegBlocks<T> {
+    let k = T::from_lanes(|_| ei / (l * l * l));
+    let inv_d = r.d.recip();
     euler_entries_to_blocks([
         k * r.p1 * inv_d,
         k * r.p2 * inv_d * l,
@@ -238,6 +289,23 @@ pub fn euler_blocks(ei: C64, m: f64, l: f64, omega: f64) -> SegBlocks {
         k * r.p3 * inv_d * (l * l),
         k * r.q3 * inv_d * (l * l),
     ])
+}
+
+/// A lane group's blocks from one frequency's blocks per lane.
+#[inline(always)]
+fn pack_lanes(mut one: impl FnMut(usize) -> SegBlocks) -> SegBlocks<CL> {
+    let mut seg = SegBlocks {
+        k11: m2::zero(),
+        k12: m2::zero(),
+        k22: m2::zero(),
+    };
+    for i in 0..W {
+        let b = one(i);
+        m2::set_lane(&mut seg.k11, i, &b.k11);
+        m2::set_lane(&mut seg.k12, i, &b.k12);
+        m2::set_lane(&mut seg.k22, i, &b.k22);
+    }
+    seg
 }
 
 /// [`euler_blocks`] for real `EI` and real `q = mω²l⁴/EI ≥` [`SERIES_LIMIT`].
@@ -267,7 +335,7 @@ const CONE: C64 = C64 { re: 1.0, im: 0.0 };
 /// Small dense helpers shared by [`crate::physics::beam`], [`crate::physics::periodic`] and [`crate::physics::track`].
 pub(crate) mod m2 {
     use super::Mat2;
-    use crate::physics::lanes::Cx;
+    use crate::physics::lanes::{Cx, CL};
     use crate::C64;
 
     /// A 2×2 block of [`Cx`] numbers (one frequency: [`Mat2`]).
@@ -316,8 +384,8 @@ pub(crate) mod m2 {
     }
 
     /// `(a + aᵀ)/2`.
-    #[inline]
-    pub fn sym(a: &Mat2) -> Mat2 {
+    #[inline(always)]
+    pub fn sym<T: Cx>(a: &M2<T>) -> M2<T> {
         let o = (a[0][1] + a[1][0]) * 0.5;
         [[a[0][0], o], [o, a[1][1]]]
     }
@@ -361,6 +429,17 @@ pub(crate) mod m2 {
     #[inline(always)]
     pub fn diag<T: Cx>(a: T, b: T) -> M2<T> {
         [[a, T::ZERO], [T::ZERO, b]]
+    }
+
+    /// Lane `i` of a 2×2 block in lanes set to `m`.
+    #[inline(always)]
+    pub fn set_lane(l: &mut M2<CL>, i: usize, m: &Mat2) {
+        for a in 0..2 {
+            for b in 0..2 {
+                l[a][b].re[i] = m[a][b].re;
+                l[a][b].im[i] = m[a][b].im;
+            }
+        }
     }
 }
 
@@ -555,11 +634,18 @@ const TM_SERIES_LIMIT: f64 = 4.0;
 /// Terms of the series (`4ⁿ/(2n)!` < 1e-30 at n = 22).
 const TM_SERIES_TERMS: u32 = 24;
 
-/// `(c₀, c₁, c₂, c₃)` of `e^{Ax}` from the power series in `p`, `q` (no division).
-fn basis_series(p: C64, q: C64, x: f64, terms: u32) -> [C64; 4] {
+/// `(c₀, c₁, c₂, c₃)` of `e^{Ax}` from the power series in `p`, `q` (no division, no library
+/// function: a lane group gives the bits of one frequency).
+#[inline(always)]
+fn basis_series<T: Cx>(p: T, q: T, x: f64, terms: u32) -> [T; 4] {
     let x2 = x * x;
-    let (mut h_prev, mut h) = (CZ, CONE); // h₀, h₁
-    let mut c = [CONE, C64::new(x, 0.0), CZ, CZ]; // n = 0: g₀ = 1
+    let (mut h_prev, mut h) = (T::ZERO, T::ONE); // h₀, h₁
+    let mut c = [
+        T::ONE,
+        T::from_lanes(|_| C64::new(x, 0.0)),
+        T::ZERO,
+        T::ZERO,
+    ]; // n = 0: g₀ = 1
     let (mut t_even, mut t_odd) = (1.0_f64, x); // x^{2n}/(2n)!, x^{2n+1}/(2n+1)!
     for n in 1..=terms {
         let nf = n as f64;
@@ -600,28 +686,74 @@ fn sinh_cosh(r: C64, x: f64) -> (C64, C64) {
     }
 }
 
+/// A section's waves at one frequency: `(p, q)` of the dispersion relation, its roots
+/// `r₁, r₂` ([`roots`]) and the growth per metre `max Re(√r)` (what every length of a
+/// segment at that frequency shares).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Waves {
+    p: C64,
+    q: C64,
+    r1: C64,
+    r2: C64,
+    growth_per_m: f64,
+}
+
+impl Waves {
+    fn new(s: &BeamSection, omega: f64) -> Self {
+        let (p, q) = s.pq(omega);
+        let (r1, r2) = roots(p, q);
+        Self {
+            p,
+            q,
+            r1,
+            r2,
+            growth_per_m: r1.sqrt().re.abs().max(r2.sqrt().re.abs()),
+        }
+    }
+
+    /// How many times [`timoshenko_blocks`] halves a segment of length `l`: `2^levels`
+    /// pieces, each with growth `max Re(√r)·l` at most [`TM_PIECE_GROWTH`].
+    fn levels(&self, l: f64) -> u32 {
+        let g = self.growth_per_m * l;
+        let mut levels = 0u32;
+        if g > TM_PIECE_GROWTH {
+            levels = (g / TM_PIECE_GROWTH).log2().ceil().clamp(0.0, 60.0) as u32;
+        }
+        levels
+    }
+}
+
 /// `(c₀, c₁, c₂, c₃)` of `e^{Ax} = c₀I + c₁A + c₂A² + c₃A³`.
-fn basis(p: C64, q: C64, x: f64) -> [C64; 4] {
-    let (r1, r2) = roots(p, q);
+fn basis(w: &Waves, x: f64) -> [C64; 4] {
+    match basis_closed(w, x) {
+        Ok(c) => c,
+        Err(terms) => basis_series(w.p, w.q, x, terms),
+    }
+}
+
+/// The basis of [`basis`] by its closed form, or `Err(terms)` when it comes from the power
+/// series with that many terms ([`basis_series`]).
+fn basis_closed(w: &Waves, x: f64) -> std::result::Result<[C64; 4], u32> {
+    let (r1, r2) = (w.r1, w.r2);
     let rho = r1.norm() * x * x;
     if rho <= TM_SERIES_LIMIT {
-        return basis_series(p, q, x, TM_SERIES_TERMS);
+        return Err(TM_SERIES_TERMS);
     }
     let d = r1 - r2;
     if !(d.norm() > 1e-6 * r1.norm()) {
         // Coincident roots: never for real section data (see the module docs); the series
         // converges everywhere, it only loses digits to cancellation here.
         let terms = (4.0 * rho.sqrt() + 40.0).min(4000.0) as u32;
-        return basis_series(p, q, x, terms);
+        return Err(terms);
     }
     let (s1, c1) = sinh_cosh(r1, x);
     let (s2, c2) = sinh_cosh(r2, x);
-    [
+    Ok([
         (r1 * c2 - r2 * c1) / d,
         (r1 * s2 - r2 * s1) / d,
         (c1 - c2) / d,
         (s1 - s2) / d,
-    ]
+    ])
 }
 
 #[cfg(test)]
@@ -653,37 +785,51 @@ fn mat4_mul(a: &Mat4, b: &Mat4) -> Mat4 {
 /// `A³ = [[0, −(sμ + eρ), −(s²μ + e), 0], [eμ, 0, 0, −e²ρ], [sμ², 0, 0, −eμ], [0, μ + eρ²,
 /// sμ + eρ, 0]]` (checked against the generic product, unit test).
 pub fn transfer_matrix(s: &BeamSection, l: f64, omega: f64) -> Mat4 {
-    let (p, q) = s.pq(omega);
-    let [c0, c1, c2, c3] = basis(p, q, l);
-    let w2 = omega * omega;
+    transfer_from_basis(s, |_| omega * omega, basis(&Waves::new(s, omega), l))
+}
+
+/// [`transfer_matrix`] from its basis `(c₀, c₁, c₂, c₃)`, with `w2(i)` the `ω²` of lane `i`
+/// (every product as one frequency computes it: a lane group gives its bits).
+#[inline(always)]
+fn transfer_from_basis<T: Cx>(
+    s: &BeamSection,
+    w2: impl Fn(usize) -> f64,
+    c: [T; 4],
+) -> [[T; 4]; 4] {
+    let [c0, c1, c2, c3] = c;
     let sh = s.shear_compliance;
     let e = CONE / s.ei;
-    let mu = s.mass_per_length * w2;
-    let rho = s.rotary_inertia * w2;
-    let (smu, erho) = (sh * mu, e * rho);
+    let mu = |i: usize| s.mass_per_length * w2(i);
+    let rho = |i: usize| s.rotary_inertia * w2(i);
+    let smu_of = |i: usize| sh * mu(i);
+    let erho_of = |i: usize| e * rho(i);
+    let (smu, erho) = (T::from_lanes(smu_of), T::from_lanes(erho_of));
+    let (sh_l, e_l) = (T::from_lanes(|_| sh), T::from_lanes(|_| e));
+    let smu_erho = T::from_lanes(|i| smu_of(i) + erho_of(i));
+    let emu = T::from_lanes(|i| e * mu(i));
     [
         [
             c0 - c2 * smu,
-            c1 - c3 * (smu + erho),
-            c1 * sh - c3 * (sh * smu + e),
-            c2 * e,
+            c1 - c3 * smu_erho,
+            c1 * sh_l - c3 * T::from_lanes(|i| sh * smu_of(i) + e),
+            c2 * e_l,
         ],
         [
-            c3 * (e * mu),
+            c3 * emu,
             c0 - c2 * erho,
-            -c2 * e,
-            c1 * e - c3 * (e * erho),
+            -c2 * e_l,
+            c1 * e_l - c3 * T::from_lanes(|i| e * erho_of(i)),
         ],
         [
-            -c1 * mu + c3 * (smu * mu),
-            -c2 * mu,
+            (-c1).mul_re_lanes(mu) + c3 * T::from_lanes(|i| smu_of(i) * mu(i)),
+            (-c2).mul_re_lanes(mu),
             c0 - c2 * smu,
-            -c3 * (e * mu),
+            -c3 * emu,
         ],
         [
-            c2 * mu,
-            -c1 * rho + c3 * (mu + erho * rho),
-            -c1 + c3 * (smu + erho),
+            c2.mul_re_lanes(mu),
+            (-c1).mul_re_lanes(rho) + c3 * T::from_lanes(|i| mu(i) + erho_of(i) * rho(i)),
+            -c1 + c3 * smu_erho,
             c0 - c2 * erho,
         ],
     ]
@@ -693,8 +839,7 @@ pub fn transfer_matrix(s: &BeamSection, l: f64, omega: f64) -> Mat4 {
 /// [`transfer_matrix`]'s closed-form powers).
 #[cfg(test)]
 fn transfer_matrix_by_products(s: &BeamSection, l: f64, omega: f64) -> Mat4 {
-    let (p, q) = s.pq(omega);
-    let c = basis(p, q, l);
+    let c = basis(&Waves::new(s, omega), l);
     let a = s.generator(omega);
     let a2 = mat4_mul(&a, &a);
     let a3 = mat4_mul(&a2, &a);
@@ -710,21 +855,16 @@ fn transfer_matrix_by_products(s: &BeamSection, l: f64, omega: f64) -> Mat4 {
 
 /// Stiffness blocks of a segment from its transfer matrix (module docs), or `None` when
 /// `T_uf` is singular (a clamped–clamped natural frequency of the segment).
-pub fn stiffness_from_transfer(t: &Mat4) -> Option<SegBlocks> {
+#[inline(always)]
+pub fn stiffness_from_transfer<T: Cx>(t: &[[T; 4]; 4]) -> Option<SegBlocks<T>> {
     let blk = |r: usize, c: usize| [[t[r][c], t[r][c + 1]], [t[r + 1][c], t[r + 1][c + 1]]];
     let (tuu, tuf, tff) = (blk(0, 0), blk(0, 2), blk(2, 2));
-    let x = m2::inv(&tuf)?;
+    let x = m2::inv_tol(&tuf, 1e-15)?;
     Some(SegBlocks {
         k11: m2::sym(&m2::mul(&x, &tuu)),
         k12: m2::neg(&x),
         k22: m2::sym(&m2::mul(&tff, &x)),
     })
-}
-
-/// Largest growth exponent `max Re(√r)·l` of the waves along a segment.
-fn growth(s: &BeamSection, l: f64, omega: f64) -> f64 {
-    let (r1, r2) = s.wave_roots(omega);
-    r1.sqrt().re.abs().max(r2.sqrt().re.abs()) * l
 }
 
 /// Largest growth `max Re(√r)·l` of one piece before [`timoshenko_segment`] splits it.
@@ -744,15 +884,70 @@ pub fn timoshenko_segment(s: &BeamSection, l: f64, omega: f64) -> Seg4 {
 /// [`timoshenko_segment`] as 2×2 blocks; `None` exactly at a clamped–clamped natural
 /// frequency of the segment or of one of its pieces.
 pub fn timoshenko_blocks(s: &BeamSection, l: f64, omega: f64) -> Option<SegBlocks> {
-    let g = growth(s, l, omega);
-    let mut levels = 0u32;
-    if g > TM_PIECE_GROWTH {
-        levels = (g / TM_PIECE_GROWTH).log2().ceil().clamp(0.0, 60.0) as u32;
-    }
+    timoshenko_blocks_of(s, l, omega, &Waves::new(s, omega))
+}
+
+/// [`timoshenko_blocks`] with the section's waves at `omega`.
+fn timoshenko_blocks_of(s: &BeamSection, l: f64, omega: f64, w: &Waves) -> Option<SegBlocks> {
+    let levels = w.levels(l);
     let piece = l / 2f64.powi(levels as i32);
-    let mut k = stiffness_from_transfer(&transfer_matrix(s, piece, omega))?;
+    let t = transfer_from_basis(s, |_| omega * omega, basis(w, piece));
+    doubled(stiffness_from_transfer(&t)?, levels)
+}
+
+/// [`timoshenko_blocks`] of a lane group for every length of `lengths` into `out` (cleared
+/// first; `omegas` rad/s, lane by lane; a lane at a pole NaN, as [`SegBlocks::NAN`]): the
+/// very bits of [`timoshenko_blocks`] at each frequency. The waves are found once per lane
+/// for all lengths; the per-lane decisions (pieces, series or closed form) and the closed
+/// forms' library functions are taken lane by lane; the series, the transfer matrix, its
+/// stiffness and the doublings run in lanes. A length whose lanes split it into different
+/// numbers of pieces, or whose stiffness is singular in any lane, is computed lane by lane.
+#[inline(always)]
+pub fn timoshenko_blocks_lanes(
+    s: &BeamSection,
+    lengths: &[f64],
+    omegas: &[f64; W],
+    out: &mut Vec<SegBlocks<CL>>,
+) {
+    let waves: [Waves; W] = std::array::from_fn(|i| Waves::new(s, omegas[i]));
+    out.clear();
+    for &l in lengths {
+        let one =
+            |i: usize| timoshenko_blocks_of(s, l, omegas[i], &waves[i]).unwrap_or(SegBlocks::NAN);
+        let levels = waves[0].levels(l);
+        if waves[1..].iter().any(|w| w.levels(l) != levels) {
+            out.push(pack_lanes(one));
+            continue;
+        }
+        let piece = l / 2f64.powi(levels as i32);
+        let closed: [std::result::Result<[C64; 4], u32>; W] =
+            std::array::from_fn(|i| basis_closed(&waves[i], piece));
+        let c = if closed.iter().all(|c| *c == Err(TM_SERIES_TERMS)) {
+            let p = CL::from_fn(|i| waves[i].p);
+            let q = CL::from_fn(|i| waves[i].q);
+            basis_series(p, q, piece, TM_SERIES_TERMS)
+        } else {
+            let each: [[C64; 4]; W] = std::array::from_fn(|i| match closed[i] {
+                Ok(c) => c,
+                Err(terms) => basis_series(waves[i].p, waves[i].q, piece, terms),
+            });
+            std::array::from_fn(|j| CL::from_fn(|i| each[i][j]))
+        };
+        let t = transfer_from_basis(s, |i| omegas[i] * omegas[i], c);
+        out.push(
+            match stiffness_from_transfer(&t).and_then(|k| doubled(k, levels)) {
+                Some(k) => k,
+                None => pack_lanes(one),
+            },
+        );
+    }
+}
+
+/// One piece's stiffness doubled `levels` times (the joined segment of `2^levels` pieces).
+#[inline(always)]
+fn doubled<T: Cx>(mut k: SegBlocks<T>, levels: u32) -> Option<SegBlocks<T>> {
     for _ in 0..levels {
-        k = k.join(&k, &m2::ZERO)?;
+        k = k.join(&k, &m2::zero())?;
     }
     Some(k)
 }

@@ -1131,21 +1131,7 @@ impl<'s> Solver<'s, CL> {
         let sk = self.sk;
         self.omega = omegas[0];
         self.dense = false;
-        self.segs.clear();
-        for &l in &sk.lengths {
-            let mut seg = SegBlocks {
-                k11: m2::zero(),
-                k12: m2::zero(),
-                k22: m2::zero(),
-            };
-            for (i, &w) in omegas.iter().enumerate() {
-                let one = sk.rail.segment_blocks(l, w).unwrap_or(SegBlocks::NAN);
-                set_lane(&mut seg.k11, i, &one.k11);
-                set_lane(&mut seg.k12, i, &one.k12);
-                set_lane(&mut seg.k22, i, &one.k22);
-            }
-            self.segs.push(seg);
-        }
+        lanes_segments(self, omegas);
         let ks = CL::from_fn(|i| sk.support.dynamic_stiffness(omegas[i]));
         let ends = match sk.periodic.as_ref() {
             None => None,
@@ -1154,8 +1140,8 @@ impl<'s> Solver<'s, CL> {
                 for (i, &w) in omegas.iter().enumerate() {
                     match end_terms(Some(p), &sk.rail, &sk.support, w) {
                         Ok(Some((l, r))) => {
-                            set_lane(&mut left, i, &l);
-                            set_lane(&mut right, i, &r);
+                            m2::set_lane(&mut left, i, &l);
+                            m2::set_lane(&mut right, i, &r);
                         }
                         _ => return Ok(false),
                     }
@@ -1164,6 +1150,14 @@ impl<'s> Solver<'s, CL> {
             }
         };
         Ok(lanes_factor(self, ks, ends.as_ref()))
+    }
+}
+
+widest! {
+    /// The span stiffnesses of a lane group ([`crate::physics::model::Rail::segment_blocks_lanes`]),
+    /// in the widest vector instructions the CPU has ([`widest!`]).
+    fn lanes_segments(s: &mut Solver<'_, CL>, omegas: &[f64; W]) -> () {
+        s.sk.rail.segment_blocks_lanes(&s.sk.lengths, omegas, &mut s.segs);
     }
 }
 
@@ -1216,17 +1210,6 @@ impl Solver<'_, CL> {
         out: &mut [Vec<CL>],
     ) -> Result<()> {
         lanes_receptances(self, sources, targets, out)
-    }
-}
-
-/// Lane `i` of a 2×2 block in lanes set to `m`.
-#[inline(always)]
-fn set_lane(l: &mut M2<CL>, i: usize, m: &Mat2) {
-    for a in 0..2 {
-        for b in 0..2 {
-            l[a][b].re[i] = m[a][b].re;
-            l[a][b].im[i] = m[a][b].im;
-        }
     }
 }
 

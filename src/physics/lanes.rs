@@ -71,6 +71,10 @@ pub trait Cx:
     /// The pivot rule of the 2×2 inverses: `|d|₁ > rel·max(|a|₁|b|₁, |c|₁|e|₁)` and `d`
     /// finite (`|z|₁ = |re| + |im|`), in every lane.
     fn pivot_ok(d: Self, a: Self, b: Self, c: Self, e: Self, rel: f64) -> bool;
+    /// Lane `i` from `f(i)` (one frequency: `f(0)`).
+    fn from_lanes(f: impl FnMut(usize) -> C64) -> Self;
+    /// `z·r(i)` in lane `i`, as `num-complex` multiplies by a real (`re·r`, `im·r`).
+    fn mul_re_lanes(self, r: impl Fn(usize) -> f64) -> Self;
 }
 
 #[inline(always)]
@@ -95,6 +99,16 @@ impl Cx for C64 {
     fn pivot_ok(d: Self, a: Self, b: Self, c: Self, e: Self, rel: f64) -> bool {
         let scale = (l1(a) * l1(b)).max(l1(c) * l1(e));
         l1(d) > rel * scale && d.is_finite()
+    }
+
+    #[inline(always)]
+    fn from_lanes(mut f: impl FnMut(usize) -> C64) -> Self {
+        f(0)
+    }
+
+    #[inline(always)]
+    fn mul_re_lanes(self, r: impl Fn(usize) -> f64) -> Self {
+        self * r(0)
     }
 }
 
@@ -249,6 +263,22 @@ impl Cx for CL {
         }
         ok
     }
+
+    #[inline(always)]
+    fn from_lanes(f: impl FnMut(usize) -> C64) -> Self {
+        Self::from_fn(f)
+    }
+
+    #[inline(always)]
+    fn mul_re_lanes(self, r: impl Fn(usize) -> f64) -> Self {
+        let mut out = self;
+        for i in 0..W {
+            let s = r(i);
+            out.re[i] *= s;
+            out.im[i] *= s;
+        }
+        out
+    }
 }
 
 #[cfg(test)]
@@ -298,6 +328,7 @@ mod tests {
                 let s = chunk[shift].re;
                 let (sum, diff, prod, scaled, neg, rec) =
                     (a + b, a - b, a * b, a * s, -a, a.recip());
+                let per_lane = a.mul_re_lanes(|i| chunk[(i + shift) % W].im);
                 let mut acc = a;
                 acc += b;
                 for i in 0..W {
@@ -307,6 +338,7 @@ mod tests {
                     assert!(same(diff.lane(i), x - y));
                     assert!(same(prod.lane(i), x * y), "{x} * {y}");
                     assert!(same(scaled.lane(i), x * s));
+                    assert!(same(per_lane.lane(i), x * y.im));
                     assert!(same(neg.lane(i), -x));
                     assert!(same(rec.lane(i), C64::ONE / x), "1/{x}");
                 }

@@ -9,8 +9,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{non_negative, positive, InvalidInput};
 use crate::physics::beam::{
-    euler_blocks, euler_segment, timoshenko_blocks, timoshenko_segment, BeamSection, Seg4,
-    SegBlocks,
+    euler_blocks, euler_blocks_lanes, euler_segment, timoshenko_blocks, timoshenko_blocks_lanes,
+    timoshenko_segment, BeamSection, Seg4, SegBlocks,
 };
 use crate::physics::spectra::Spectrum;
 use crate::C64;
@@ -291,6 +291,32 @@ impl Rail {
                 omega,
             )),
             BeamTheory::Timoshenko => timoshenko_blocks(&self.section(), l, omega),
+        }
+    }
+
+    /// [`Rail::segment_blocks`] of a lane group for every length of `lengths`, into `out`
+    /// (cleared first; `omegas` rad/s, lane by lane; a lane at a pole NaN): the very bits of
+    /// [`Rail::segment_blocks`] at each frequency.
+    #[inline(always)]
+    pub fn segment_blocks_lanes(
+        &self,
+        lengths: &[f64],
+        omegas: &[f64; crate::physics::lanes::W],
+        out: &mut Vec<SegBlocks<crate::physics::lanes::CL>>,
+    ) {
+        match self.theory {
+            BeamTheory::Euler => {
+                let ei = self.complex_bending_stiffness();
+                let m = self.mass_per_length_kg_per_m;
+                out.clear();
+                // a plain loop: everything inlines into the caller's vector instructions
+                for &l in lengths {
+                    out.push(euler_blocks_lanes(ei, m, l, omegas));
+                }
+            }
+            BeamTheory::Timoshenko => {
+                timoshenko_blocks_lanes(&self.section(), lengths, omegas, out)
+            }
         }
     }
 

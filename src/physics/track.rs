@@ -52,7 +52,9 @@ pub fn par_frequencies<T: Send>(
     if workers == 1 || freqs.len() < 64 {
         return f(freqs);
     }
-    let chunk = freqs.len().div_ceil(4 * workers).max(16);
+    // whole lane groups per chunk (the last group of a chunk is otherwise padded)
+    let w = crate::physics::lanes::W;
+    let chunk = (freqs.len().div_ceil(4 * workers).max(16)).div_ceil(w) * w;
     let parts: Vec<Vec<T>> = freqs.par_chunks(chunk).map(&f).collect::<Result<_>>()?;
     Ok(parts.into_iter().flatten().collect())
 }
