@@ -277,3 +277,74 @@ fn bad_groups_are_refused() {
     assert!(lanes.refactor(&[10.0; W + 1]).is_err());
     assert!(lanes.refactor(&[10.0; W]).is_ok());
 }
+
+/// The 4×4 coupled solve in lanes ([`solve_small_lanes`]) gives, lane by lane, the bits of
+/// [`solve_small`] and its `None`: lanes whose pivot rows differ, a lane with zero factors
+/// (rows the elimination skips) and signed zeros, a singular lane and a lane with a NaN.
+#[test]
+#[allow(clippy::needless_range_loop)]
+fn small_solves_in_lanes_give_the_bits_of_one_frequency() {
+    use sleeper_spacing::physics::lanes::CL;
+    use sleeper_spacing::physics::small::{solve_small, solve_small_lanes};
+    let mut s: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut rnd = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let mut pivots_differ = 0;
+    for round in 0..200 {
+        let mut a: [[[C64; 4]; 4]; W] = [[[C64::ZERO; 4]; 4]; W];
+        let mut b: [[C64; 4]; W] = [[C64::ZERO; 4]; W];
+        for i in 0..W {
+            for r in 0..4 {
+                for c in 0..4 {
+                    let scale = 10f64.powi(((r * 7 + c * 3 + i + round) % 9) as i32 - 4);
+                    a[i][r][c] = C64::new(rnd() * scale, rnd() * scale);
+                }
+                b[i][r] = C64::new(rnd(), rnd());
+            }
+        }
+        // lane 1: zero factors below the first pivot, signed zeros
+        a[1][1][0] = C64::new(-0.0, 0.0);
+        a[1][2][0] = C64::ZERO;
+        a[1][3][1] = C64::new(0.0, -0.0);
+        // lane 2: singular (two equal rows); lane 3: a NaN
+        a[2][3] = a[2][1];
+        a[3][2][2] = C64::new(f64::NAN, 0.0);
+        let (x, ok) = solve_small_lanes::<4>(
+            std::array::from_fn(|r| std::array::from_fn(|c| CL::from_fn(|i| a[i][r][c]))),
+            std::array::from_fn(|r| CL::from_fn(|i| b[i][r])),
+        );
+        let first_pivot = |m: &[[C64; 4]; 4]| {
+            (0..4)
+                .max_by(|&p, &q| (m[p][0].l1_norm()).total_cmp(&m[q][0].l1_norm()))
+                .unwrap_or(0)
+        };
+        if (1..W).any(|i| first_pivot(&a[i]) != first_pivot(&a[0])) {
+            pivots_differ += 1;
+        }
+        for i in 0..W {
+            let one = solve_small(a[i], b[i]);
+            assert_eq!(one.is_some(), ok[i], "round {round}, lane {i}");
+            if let Some(one) = one {
+                for r in 0..4 {
+                    assert_eq!(
+                        bits(one[r]),
+                        bits(x[r].lane(i)),
+                        "round {round}, lane {i}, x{r}"
+                    );
+                }
+            }
+        }
+        assert!(
+            !ok[2] && !ok[3],
+            "the singular and the NaN lane are refused"
+        );
+    }
+    assert!(
+        pivots_differ > 100,
+        "lanes with different pivots: {pivots_differ}"
+    );
+}

@@ -1287,6 +1287,8 @@ struct ScanScratch {
     g: Vec<f64>,
     /// Per grid point: its envelope bound (with the margin) reaches the value to beat.
     reach: Vec<bool>,
+    /// The wheel phase factors at every grid frequency ([`Scan::curves`]).
+    phases: Vec<[C64; 4]>,
 }
 
 /// Sub-grid points per comb period.
@@ -1384,20 +1386,34 @@ impl Scan<'_> {
         for o in out.iter_mut() {
             o.clear();
         }
+        // the phases of every grid frequency (shared by the loads), then one tight loop per
+        // load: the same operations in the same order as a loop over (frequency, load)
+        let mut scratch = self.scratch.borrow_mut();
+        let phases = &mut scratch.phases;
+        phases.clear();
         let mut ph = Phases::new(self.dx(), v, freqs[0], self.ev.env.df_hz);
-        for (k, &f) in freqs.iter().enumerate() {
-            let p = ph.next_phases();
-            let g_in = input[k];
-            for (l, o) in out.iter_mut().enumerate() {
-                let t = &self.t[k * nl + l];
-                let h = t[0] + t[1] * p[1] + t[2] * p[2] + t[3] * p[3];
-                let g = h.norm_sqr() * g_in;
-                o.push(crate::physics::coupled::finite_or_err(
-                    g,
-                    f,
-                    "rail response PSD",
-                )?);
-            }
+        phases.extend((0..freqs.len()).map(|_| ph.next_phases()));
+        let rows = self.t.chunks_exact(nl);
+        for (l, o) in out.iter_mut().enumerate() {
+            o.extend(
+                rows.clone()
+                    .zip(phases.iter())
+                    .zip(input)
+                    .map(|((row, p), &g_in)| {
+                        let t = &row[l];
+                        let h = t[0] + t[1] * p[1] + t[2] * p[2] + t[3] * p[3];
+                        h.norm_sqr() * g_in
+                    }),
+            );
+        }
+        // the first non-finite value in (frequency, load) order, as that loop would stop at
+        let first = out
+            .iter()
+            .enumerate()
+            .filter_map(|(l, o)| o.iter().position(|g| !g.is_finite()).map(|k| (k, l)))
+            .min();
+        if let Some((k, l)) = first {
+            crate::physics::coupled::finite_or_err(out[l][k], freqs[k], "rail response PSD")?;
         }
         Ok(())
     }

@@ -69,40 +69,12 @@
 use crate::error::{Error, Result};
 use crate::physics::beam::m2::M2;
 use crate::physics::beam::{m2, Mat2, SegBlocks};
-use crate::physics::lanes::{Cx, CL, W};
+use crate::physics::lanes::{widest, Cx, CL, W};
 use crate::physics::model::{Rail, Support};
 use crate::physics::periodic::{
     cell_end_stiffnesses, mirror, semi_infinite_stiffness, PeriodicEnds,
 };
 use crate::C64;
-
-/// Define `fn $name(args) -> R { body }` over `#[inline(always)]` lane kernels so that it
-/// runs compiled for AVX2 when the running CPU has it (checked at run time,
-/// [`crate::physics::lanes::isa`]), else for the baseline (SSE2): two copies of the body,
-/// each with every kernel inlined into it. The lane kernels perform the same IEEE operations
-/// in every instruction set (no fused multiply–add: Rust never contracts), so the result is
-/// the same bits on every CPU; only the width of the vectors changes.
-macro_rules! widest {
-    ($(#[$m:meta])* fn $name:ident($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty $body:block) => {
-        $(#[$m])*
-        fn $name($($arg: $ty),*) -> $ret {
-            #[inline(always)]
-            fn body($($arg: $ty),*) -> $ret $body
-            #[cfg(target_arch = "x86_64")]
-            {
-                #[target_feature(enable = "avx2")]
-                fn avx2($($arg: $ty),*) -> $ret {
-                    body($($arg),*)
-                }
-                if crate::physics::lanes::isa() == crate::physics::lanes::Isa::Avx2 {
-                    // SAFETY: `isa()` returns Avx2 only when the running CPU has AVX2.
-                    return unsafe { avx2($($arg),*) };
-                }
-            }
-            body($($arg),*)
-        }
-    };
-}
 
 /// Tolerance below which two node positions are merged, m. Points are not merged into nodes
 /// by it: the solver keeps every point at its exact position (this module).

@@ -9,7 +9,7 @@
 
 use crate::error::{Error, InvalidInput, Result};
 use crate::physics::contact::contact_stiffness;
-use crate::physics::lanes::W;
+use crate::physics::lanes::{widest, Cx, CL, W};
 use crate::physics::modal::ModalPlan;
 use crate::physics::model::{LoadCase, Model};
 use crate::physics::track::{lane_groups, Factored, FactoredLanes, Track, TrackPlan};
@@ -17,6 +17,7 @@ use crate::physics::vehicle::{Mat4, VehicleModel};
 use crate::C64;
 
 pub use crate::physics::small::solve_small;
+use crate::physics::small::solve_small_lanes;
 
 const Z: C64 = C64 { re: 0.0, im: 0.0 };
 
@@ -24,18 +25,19 @@ const Z: C64 = C64 { re: 0.0, im: 0.0 };
 /// observation point, `α(x_o, x_j)`.
 pub type TrackReceptances = ([[C64; 4]; 4], Vec<[C64; 4]>);
 
-/// The coupled matrix `α_R + A_W + I/K_H` (m/N).
-fn coupled_matrix<const N: usize>(
-    alpha_r: &[[C64; N]; N],
-    a_w: &[[C64; N]; N],
+/// The coupled matrix `α_R + A_W + I/K_H` (m/N), at one frequency or a lane group.
+#[inline(always)]
+fn coupled_matrix<T: Cx, const N: usize>(
+    alpha_r: &[[T; N]; N],
+    a_w: &[[T; N]; N],
     k_h: f64,
-) -> [[C64; N]; N] {
-    let mut a = [[Z; N]; N];
+) -> [[T; N]; N] {
+    let mut a = [[T::ZERO; N]; N];
     for i in 0..N {
         for j in 0..N {
             a[i][j] = alpha_r[i][j] + a_w[i][j];
         }
-        a[i][i] += C64::new(1.0 / k_h, 0.0);
+        a[i][i] += T::from_lanes(|_| C64::new(1.0 / k_h, 0.0));
     }
     a
 }
@@ -62,6 +64,34 @@ pub fn transfer_row<const N: usize>(
         *v = -*v;
     }
     solve_small(at, rhs)
+}
+
+widest! {
+    /// [`transfer_row`] of a lane group (lane `i` holds frequency `i`'s `α_R`, `α_o`, `A_W`):
+    /// the bits of [`transfer_row`] lane by lane, `ok[i]` false where it gives `None`; in the
+    /// widest vector instructions the CPU has.
+    fn transfer_row_lanes(
+        alpha_r: &[[CL; 4]; 4],
+        alpha_o: &[CL; 4],
+        a_w: &[[CL; 4]; 4],
+        k_h: f64,
+    ) -> ([CL; 4], [bool; W]) {
+        let a = coupled_matrix(alpha_r, a_w, k_h);
+        let at: [[CL; 4]; 4] = std::array::from_fn(|i| std::array::from_fn(|j| a[j][i]));
+        solve_small_lanes(at, alpha_o.map(|v| -v))
+    }
+}
+
+/// A 4×4 block per lane packed into lanes (lane `i` from `m(i)`).
+#[inline(always)]
+fn pack44<'a>(m: impl Fn(usize) -> &'a [[C64; 4]; 4]) -> [[CL; 4]; 4] {
+    std::array::from_fn(|r| std::array::from_fn(|c| CL::from_fn(|i| m(i)[r][c])))
+}
+
+/// A 4-vector per lane packed into lanes (lane `i` from `v(i)`).
+#[inline(always)]
+fn pack4<'a>(v: impl Fn(usize) -> &'a [C64; 4]) -> [CL; 4] {
+    std::array::from_fn(|c| CL::from_fn(|i| v(i)[c]))
 }
 
 /// Contact forces `F = (α_R + A_W + I/K_H)⁻¹ r`, N, for a given irregularity vector `r` (m).
@@ -347,12 +377,82 @@ impl Coupled {
         freqs_hz: &[f64],
         mut each: impl FnMut(f64, f64, &TransferSet) -> Result<()>,
     ) -> Result<()> {
+        // With a single coupled solve per frequency (one load, one observation point: the
+        // `psd` curve), packing it into lanes costs more than it saves (callgrind, the PSD
+        // curve N = 84: +0.6e6 instructions); with more (the decay-rate transfer rows, many
+        // observation points) the lanes win.
+        let nobs = self.obs_x.len();
         let mut recs: Vec<TrackReceptances> = Vec::with_capacity(W);
+        if self.loads.len() * nobs < 2 {
+            return lane_groups(freqs_hz, |k, omegas| {
+                self.track_receptances_lanes(ws, omegas, &mut recs)?;
+                for ((&f, &omega), rec) in freqs_hz[k..].iter().zip(omegas).zip(&recs) {
+                    let t = self.transfers_from(rec, omega, None)?;
+                    each(f, omega, &t)?;
+                }
+                Ok(())
+            });
+        }
+        let nl = self.loads.len();
+        // per frequency and load: the vehicle receptance, and whether it was found
+        let mut aw: Vec<Mat4> = Vec::with_capacity(W * nl);
+        let mut found: Vec<bool> = Vec::with_capacity(W * nl);
+        // per load and observation point: the lane solve (no lane ok where not made)
+        let mut rows: Vec<([CL; 4], [bool; W])> = Vec::new();
         lane_groups(freqs_hz, |k, omegas| {
             self.track_receptances_lanes(ws, omegas, &mut recs)?;
-            for ((&f, &omega), rec) in freqs_hz[k..].iter().zip(omegas).zip(&recs) {
-                let t = self.transfers_from(rec, omega, None)?;
-                each(f, omega, &t)?;
+            let n = omegas.len();
+            // a failure is redone, for its error, at its turn below
+            aw.clear();
+            found.clear();
+            for &omega in omegas {
+                for l in &self.loads {
+                    let a = l.wheelset_receptance(omega);
+                    found.push(a.is_ok());
+                    aw.push(a.unwrap_or([[Z; 4]; 4]));
+                }
+            }
+            // the coupled solves in lanes per load and observation point, where every lane
+            // has its vehicle receptance (a partial group repeats its last frequency)
+            rows.clear();
+            let ar = pack44(|i| &recs[i.min(n - 1)].0);
+            for (l, load) in self.loads.iter().enumerate() {
+                let have = (0..n).all(|i| found[i * nl + l]);
+                let a = pack44(|i| &aw[i.min(n - 1) * nl + l]);
+                for o in 0..nobs {
+                    rows.push(if have {
+                        let ao = pack4(|i| &recs[i.min(n - 1)].1[o]);
+                        transfer_row_lanes(&ar, &ao, &a, load.k_h)
+                    } else {
+                        ([CL::ZERO; 4], [false; W])
+                    });
+                }
+            }
+            // per frequency in order, as [`Coupled::transfers_from`] computes them
+            for (i, ((&f, &omega), (ar, ao))) in
+                freqs_hz[k..].iter().zip(omegas).zip(&recs).enumerate()
+            {
+                let mut set: TransferSet = Vec::with_capacity(nl);
+                for (l, load) in self.loads.iter().enumerate() {
+                    let fallback;
+                    let a = if found[i * nl + l] {
+                        &aw[i * nl + l]
+                    } else {
+                        fallback = load.wheelset_receptance(omega)?;
+                        &fallback
+                    };
+                    let mut out = Vec::with_capacity(nobs);
+                    for (o, obs) in ao.iter().enumerate() {
+                        let (t, ok) = &rows[l * nobs + o];
+                        out.push(if ok[i] {
+                            std::array::from_fn(|j| t[j].lane(i))
+                        } else {
+                            load.transfer(ar, obs, a, omega)?
+                        });
+                    }
+                    set.push(out);
+                }
+                each(f, omega, &set)?;
             }
             Ok(())
         })
@@ -582,10 +682,26 @@ impl MultiCoupled {
         let b = 5 * p;
         ws.lanes
             .receptance_block(&[b, b + 1, b + 2, b + 3, b + 4], &mut ws.lane_cols)?;
-        for (i, m) in ws.lane_cols[..ws.lanes.len()].iter().enumerate() {
-            let (ar, ao) = position_block(m);
-            for (load, aw) in self.loads.iter().zip(&a_w[i]) {
-                out.push(load.transfer(&ar, &ao, aw, ws.lanes.omega(i))?);
+        // the coupled solves in lanes (a partial group repeats its last frequency); a lane
+        // whose solve does not go through is solved alone, for its value or its error
+        let n = ws.lanes.len();
+        let blocks: [([[C64; 4]; 4], [C64; 4]); W] =
+            std::array::from_fn(|i| position_block(&ws.lane_cols[i.min(n - 1)]));
+        let ar = pack44(|i| &blocks[i].0);
+        let ao = pack4(|i| &blocks[i].1);
+        let rows: Vec<([CL; 4], [bool; W])> = (0..self.loads.len())
+            .map(|l| {
+                let aw = pack44(|i| &a_w[i.min(n - 1)][l]);
+                transfer_row_lanes(&ar, &ao, &aw, self.loads[l].k_h)
+            })
+            .collect();
+        for (i, (ar, ao)) in blocks[..n].iter().enumerate() {
+            for ((load, aw), (t, ok)) in self.loads.iter().zip(&a_w[i]).zip(&rows) {
+                out.push(if ok[i] {
+                    std::array::from_fn(|j| t[j].lane(i))
+                } else {
+                    load.transfer(ar, ao, aw, ws.lanes.omega(i))?
+                });
             }
         }
         Ok(())

@@ -53,6 +53,35 @@ pub fn isa() -> Isa {
     Isa::Baseline
 }
 
+/// Define `fn $name(args) -> R { body }` over `#[inline(always)]` lane kernels so that it
+/// runs compiled for AVX2 when the running CPU has it (checked at run time,
+/// [`crate::physics::lanes::isa`]), else for the baseline (SSE2): two copies of the body,
+/// each with every kernel inlined into it. The lane kernels perform the same IEEE operations
+/// in every instruction set (no fused multiply–add: Rust never contracts), so the result is
+/// the same bits on every CPU; only the width of the vectors changes.
+macro_rules! widest {
+    ($(#[$m:meta])* fn $name:ident($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty $body:block) => {
+        $(#[$m])*
+        fn $name($($arg: $ty),*) -> $ret {
+            #[inline(always)]
+            fn body($($arg: $ty),*) -> $ret $body
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2")]
+                fn avx2($($arg: $ty),*) -> $ret {
+                    body($($arg),*)
+                }
+                if crate::physics::lanes::isa() == crate::physics::lanes::Isa::Avx2 {
+                    // SAFETY: `isa()` returns Avx2 only when the running CPU has AVX2.
+                    return unsafe { avx2($($arg),*) };
+                }
+            }
+            body($($arg),*)
+        }
+    };
+}
+pub(crate) use widest;
+
 /// The arithmetic of the track solver's kernels: one frequency ([`C64`]) or [`W`] ([`CL`]).
 pub trait Cx:
     Copy
