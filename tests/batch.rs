@@ -77,6 +77,13 @@ fn killed_run_resumes_to_identical_results() {
     assert!(out1.contains("24 computed"), "{out1}");
     assert!(plain.join("batch-check/report.md").is_file());
     assert!(plain.join("batch-check/study.resolved.json").is_file());
+    // each line type's section says that the worst-speed refinement is a local search
+    let md = std::fs::read_to_string(plain.join("batch-check/report.md")).unwrap();
+    assert_eq!(
+        md.matches("The worst speed is refined by Brent").count(),
+        2,
+        "{md}"
+    );
     // start again, kill it once some (not all) cases are written
     let resumed = base.join("resumed");
     let mut child = sleeper()

@@ -248,6 +248,16 @@ fn line_section(s: &mut String, r: &StudyResults, l: &LineResult) {
         e.statistic,
         e.refine
     );
+    if e.refine && e.speeds_kmh.len() > 1 {
+        let _ = writeln!(
+            s,
+            "The worst speed is refined by Brent between the two grid speeds beside the worst \
+grid speed only. That search is local: the worst case over the continuous speed range can lie \
+in another bracket and be higher (in the paper study up to 5.3 % against a 0.5 km/h speed grid, \
+about 9 % for the metro-b car at N = 91; README, \"Found, not fixed\"). Every value below is \
+one the model reaches at a speed in the range, so the true worst case is at least as high.\n"
+        );
+    }
     if let Some(rec) = &l.recommendation {
         let _ = writeln!(
             s,
