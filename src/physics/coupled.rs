@@ -82,6 +82,22 @@ widest! {
     }
 }
 
+/// Lane `i` of a transfer row solved in lanes ([`transfer_row_lanes`]), or `alone()` (the
+/// one-frequency solve, for its value or its error) where that lane's solve did not go
+/// through.
+#[inline(always)]
+fn lane_or(
+    (t, ok): &([CL; 4], [bool; W]),
+    i: usize,
+    alone: impl FnOnce() -> Result<[C64; 4]>,
+) -> Result<[C64; 4]> {
+    if ok[i] {
+        Ok(std::array::from_fn(|j| t[j].lane(i)))
+    } else {
+        alone()
+    }
+}
+
 /// A 4×4 block per lane packed into lanes (lane `i` from `m(i)`).
 #[inline(always)]
 fn pack44<'a>(m: impl Fn(usize) -> &'a [[C64; 4]; 4]) -> [[CL; 4]; 4] {
@@ -443,12 +459,9 @@ impl Coupled {
                     };
                     let mut out = Vec::with_capacity(nobs);
                     for (o, obs) in ao.iter().enumerate() {
-                        let (t, ok) = &rows[l * nobs + o];
-                        out.push(if ok[i] {
-                            std::array::from_fn(|j| t[j].lane(i))
-                        } else {
-                            load.transfer(ar, obs, a, omega)?
-                        });
+                        out.push(lane_or(&rows[l * nobs + o], i, || {
+                            load.transfer(ar, obs, a, omega)
+                        })?);
                     }
                     set.push(out);
                 }
@@ -696,12 +709,10 @@ impl MultiCoupled {
             })
             .collect();
         for (i, (ar, ao)) in blocks[..n].iter().enumerate() {
-            for ((load, aw), (t, ok)) in self.loads.iter().zip(&a_w[i]).zip(&rows) {
-                out.push(if ok[i] {
-                    std::array::from_fn(|j| t[j].lane(i))
-                } else {
-                    load.transfer(ar, ao, aw, ws.lanes.omega(i))?
-                });
+            for ((load, aw), row) in self.loads.iter().zip(&a_w[i]).zip(&rows) {
+                out.push(lane_or(row, i, || {
+                    load.transfer(ar, ao, aw, ws.lanes.omega(i))
+                })?);
             }
         }
         Ok(())
