@@ -5,6 +5,7 @@
 //! stderr naming the flag or field, the rule and the given value, nothing on stdout;
 //! 1 a run-time failure (numerical breakdown, output not writable).
 
+mod floats;
 pub mod pattern;
 pub mod simulate;
 
@@ -552,10 +553,15 @@ fn receptance(a: &ReceptanceArgs) -> Result<Vec<u8>, CliError> {
     let track = Track::from_model(&model);
     // Each chunk of frequencies is solved and written on its worker (the text of a row does
     // not depend on the chunking), then the chunks are joined in order.
-    use std::fmt::Write as _;
     let row = |out: &mut String, f: f64, r: &crate::C64| -> crate::error::Result<()> {
-        crate::physics::coupled::finite_or_err(r.norm(), f, "receptance")?;
-        let _ = writeln!(out, "{f},{:e},{:e},{:e}", r.re, r.im, r.norm());
+        let abs = crate::physics::coupled::finite_or_err(r.norm(), f, "receptance")?;
+        // the bytes of writeln!(out, "{f},{:e},{:e},{:e}", r.re, r.im, r.norm())
+        floats::push_display(out, f);
+        for x in [r.re, r.im, abs] {
+            out.push(',');
+            floats::push_exp(out, x);
+        }
+        out.push('\n');
         Ok(())
     };
     let parts = match a.method {
@@ -627,9 +633,12 @@ fn psd(a: &PsdArgs) -> Result<Vec<u8>, CliError> {
     let freqs = frequency_grid(a.common.fmin, a.common.fmax, a.common.df, false)?;
     let coupled = Coupled::new(&model, x_v, &[x_o], &[load])?;
     let speed = a.speed / 3.6;
-    use std::fmt::Write as _;
     let row = |out: &mut String, f: f64, g: &f64| -> crate::error::Result<()> {
-        let _ = writeln!(out, "{f},{g:e}");
+        // the bytes of writeln!(out, "{f},{g:e}")
+        floats::push_display(out, f);
+        out.push(',');
+        floats::push_exp(out, *g);
+        out.push('\n');
         Ok(())
     };
     let parts = par_csv(a.common.threads, &freqs, 32, row, |chunk| {
