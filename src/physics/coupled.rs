@@ -277,7 +277,6 @@ impl Coupled {
             points: (0..np).collect(),
             fallbacks: 0,
             lanes: FactoredLanes::empty(&self.plan),
-            lane_cols: vec![vec![vec![Z; np]; np]; W],
         }
     }
 
@@ -488,9 +487,13 @@ impl Coupled {
         }
         ws.lanes.refactor(omegas)?;
         ws.fallbacks += ws.lanes.dense_fallbacks();
-        ws.lanes.receptance_block(&ws.points, &mut ws.lane_cols)?;
-        for m in &ws.lane_cols[..omegas.len()] {
-            out.push(self.block_receptances(m));
+        let cols = ws.lanes.receptance_block_in_lanes(&ws.points)?;
+        for i in 0..omegas.len() {
+            let ar = std::array::from_fn(|a| std::array::from_fn(|b| cols[a][b].lane(i)));
+            let ao = (0..self.obs_x.len())
+                .map(|o| std::array::from_fn(|b| cols[4 + o][b].lane(i)))
+                .collect();
+            out.push((ar, ao));
         }
         Ok(())
     }
@@ -515,7 +518,6 @@ pub struct Workspace<'p> {
     cols: Vec<Vec<C64>>,
     /// The lane-group factorisation ([`Coupled::for_each_transfers`]) and its blocks.
     lanes: FactoredLanes<'p>,
-    lane_cols: Vec<Vec<Vec<C64>>>,
     /// The planned points `0..4 + observation points` (wheels, then observation points).
     points: Vec<usize>,
     /// Factorisations that fell back to the dense pivoting solver (a negligible block pivot).
@@ -628,7 +630,6 @@ impl MultiCoupled {
             cols: vec![vec![Z; 5]; 5],
             fallbacks: 0,
             lanes: FactoredLanes::empty(&self.plan),
-            lane_cols: vec![vec![vec![Z; 5]; 5]; W],
         }
     }
 
@@ -693,25 +694,27 @@ impl MultiCoupled {
         out: &mut Vec<[C64; 4]>,
     ) -> Result<()> {
         let b = 5 * p;
-        ws.lanes
-            .receptance_block(&[b, b + 1, b + 2, b + 3, b + 4], &mut ws.lane_cols)?;
-        // the coupled solves in lanes (a partial group repeats its last frequency); a lane
-        // whose solve does not go through is solved alone, for its value or its error
+        // the block stays in lanes (a partial group repeats its last frequency)
+        let cols = ws
+            .lanes
+            .receptance_block_in_lanes(&[b, b + 1, b + 2, b + 3, b + 4])?;
+        let ar: [[CL; 4]; 4] = std::array::from_fn(|r| std::array::from_fn(|c| cols[r][c]));
+        let ao: [CL; 4] = std::array::from_fn(|c| cols[4][c]);
+        // the coupled solves in lanes; a lane whose solve does not go through is solved
+        // alone, for its value or its error
         let n = ws.lanes.len();
-        let blocks: [([[C64; 4]; 4], [C64; 4]); W] =
-            std::array::from_fn(|i| position_block(&ws.lane_cols[i.min(n - 1)]));
-        let ar = pack44(|i| &blocks[i].0);
-        let ao = pack4(|i| &blocks[i].1);
         let rows: Vec<([CL; 4], [bool; W])> = (0..self.loads.len())
             .map(|l| {
                 let aw = pack44(|i| &a_w[i.min(n - 1)][l]);
                 transfer_row_lanes(&ar, &ao, &aw, self.loads[l].k_h)
             })
             .collect();
-        for (i, (ar, ao)) in blocks[..n].iter().enumerate() {
-            for ((load, aw), row) in self.loads.iter().zip(&a_w[i]).zip(&rows) {
+        for (i, aw_i) in a_w[..n].iter().enumerate() {
+            for ((load, aw), row) in self.loads.iter().zip(aw_i).zip(&rows) {
                 out.push(lane_or(row, i, || {
-                    load.transfer(ar, ao, aw, ws.lanes.omega(i))
+                    let ar_i = ar.map(|r| r.map(|z| z.lane(i)));
+                    let ao_i = ao.map(|z| z.lane(i));
+                    load.transfer(&ar_i, &ao_i, aw, ws.lanes.omega(i))
                 })?);
             }
         }
@@ -750,7 +753,6 @@ pub struct MultiWorkspace<'p> {
     fallbacks: usize,
     /// The lane-group factorisation ([`MultiCoupled::factor_lanes`]) and its blocks.
     lanes: FactoredLanes<'p>,
-    lane_cols: Vec<Vec<Vec<C64>>>,
 }
 
 impl MultiWorkspace<'_> {

@@ -623,6 +623,36 @@ impl<'p> FactoredLanes<'p> {
         Ok(())
     }
 
+    /// [`FactoredLanes::receptance_block`] left in lanes: entry `[a][b]` of the returned
+    /// rows holds `α(x_a, x_b)` of frequency `i` in lane `i`, the lanes past [`Self::len`]
+    /// repeating the last frequency's. For callers that go on in lanes (the coupled solves
+    /// of [`crate::physics::coupled::MultiCoupled::position_transfers_lanes`]): the same bits
+    /// without the round trip through one block per frequency. A group the lanes could not
+    /// take is packed from its one-frequency blocks.
+    pub fn receptance_block_in_lanes(&mut self, points: &[usize]) -> Result<&[Vec<CL>]> {
+        self.check()?;
+        let m = points.len();
+        self.lane_buffers(m, m);
+        if self.in_lanes {
+            self.lanes.receptance_block_lanes(points, &mut self.cols)?;
+        } else {
+            let mut block = vec![vec![Z; m]; m];
+            for i in 0..W {
+                // lanes past n repeat the last frequency's block, as the lanes themselves do
+                if i < self.n {
+                    self.single[i].receptance_block(points, &mut block)?;
+                }
+                for (row, brow) in self.cols[..m].iter_mut().zip(&block) {
+                    for (z, b) in row[..m].iter_mut().zip(brow) {
+                        z.re[i] = b.re;
+                        z.im[i] = b.im;
+                    }
+                }
+            }
+        }
+        Ok(&self.cols[..m])
+    }
+
     /// [`Factored::receptances`] at every frequency of the group: `out[i][s][t]` for the
     /// `i`-th.
     pub fn receptances(
