@@ -176,9 +176,28 @@ fn ratios_closed_real_f64(q: f64) -> [f64; 7] {
     ]
 }
 
+/// `sinh z` and `cosh z` as `num-complex` computes each (`sinh(a)cos(b) + i·cosh(a)sin(b)`,
+/// `cosh(a)cos(b) + i·sinh(a)sin(b)`, the same products), with the four real functions
+/// evaluated once for both instead of twice (unit test: the bits of `num-complex`).
+#[inline]
+fn complex_sinh_cosh(z: C64) -> (C64, C64) {
+    let (sha, cha) = (z.re.sinh(), z.re.cosh());
+    let (sb, cb) = (z.im.sin(), z.im.cos());
+    (C64::new(sha * cb, cha * sb), C64::new(cha * cb, sha * sb))
+}
+
+/// `sin z` and `cos z` as `num-complex` computes each (`sin(a)cosh(b) + i·cos(a)sinh(b)`,
+/// `cos(a)cosh(b) − i·sin(a)sinh(b)`), the four real functions evaluated once for both.
+#[inline]
+fn complex_sin_cos(z: C64) -> (C64, C64) {
+    let (sa, ca) = (z.re.sin(), z.re.cos());
+    let (shb, chb) = (z.im.sinh(), z.im.cosh());
+    (C64::new(sa * chb, ca * shb), C64::new(ca * chb, -sa * shb))
+}
+
 fn ratios_closed(q: C64) -> Ratios {
     let b = q.sqrt().sqrt();
-    let (s, c, sh, ch) = (b.sin(), b.cos(), b.sinh(), b.cosh());
+    let ((s, c), (sh, ch)) = (complex_sin_cos(b), complex_sinh_cosh(b));
     let b2 = b * b;
     let b3 = b2 * b;
     let d = (C64::new(1.0, 0.0) - c * ch) / q;
@@ -681,8 +700,8 @@ fn sinh_cosh(r: C64, x: f64) -> (C64, C64) {
         (s * x, c)
     } else {
         let k = r.sqrt();
-        let kx = k * x;
-        (kx.sinh() / k, kx.cosh())
+        let (sh, ch) = complex_sinh_cosh(k * x);
+        (sh / k, ch)
     }
 }
 
@@ -981,6 +1000,28 @@ pub fn timoshenko_element(ei: f64, kga: f64, l: f64) -> [[f64; 4]; 4] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shared_real_functions_give_the_bits_of_num_complex() {
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let bits = |z: C64| (z.re.to_bits(), z.im.to_bits());
+        for k in 0..20_000 {
+            let scale = [1e-3, 1.0, 30.0, 700.0][k % 4];
+            let z = C64::new((next() - 0.5) * scale, (next() - 0.5) * scale);
+            let (sh, ch) = complex_sinh_cosh(z);
+            assert_eq!(bits(sh), bits(z.sinh()), "sinh {z}");
+            assert_eq!(bits(ch), bits(z.cosh()), "cosh {z}");
+            let (sn, cs) = complex_sin_cos(z);
+            assert_eq!(bits(sn), bits(z.sin()), "sin {z}");
+            assert_eq!(bits(cs), bits(z.cos()), "cos {z}");
+        }
+    }
 
     const EI: f64 = 4.967_852_25e6;
     const M: f64 = 60.64;
