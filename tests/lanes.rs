@@ -348,3 +348,46 @@ fn small_solves_in_lanes_give_the_bits_of_one_frequency() {
         "lanes with different pivots: {pivots_differ}"
     );
 }
+
+/// `Coupled::for_each_transfers` (the track block and every coupled solve in lanes) against
+/// `Coupled::transfers` one frequency at a time, bit for bit: one load and one observation
+/// point (the `psd` curve), two loads and two observation points (one of them in a span),
+/// the exact and the modal track methods, full and partial groups.
+#[test]
+fn coupled_transfers_in_lanes_give_the_bits_of_one_frequency() {
+    use sleeper_spacing::physics::coupled::{Coupled, TrackMethod};
+    let m = Model::default();
+    let loads = &m.loads.0;
+    let freqs: Vec<f64> = (0..21).map(|i| 480.0 + 77.3 * i as f64).collect();
+    let cases: [(&[f64], usize); 2] = [(&[25.0], 1), (&[25.0, 27.31], 2)];
+    for (obs, nl) in cases {
+        for modal in [false, true] {
+            let mut c = Coupled::new(&m, 25.0, obs, &loads[..nl]).expect("coupled");
+            if modal {
+                let track = Track::from_model(&m);
+                c = c
+                    .with_method(&track, TrackMethod::Modal { modes: 120 })
+                    .expect("modal plan");
+            }
+            let mut ws = c.workspace();
+            let mut seen = Vec::new();
+            c.for_each_transfers(&mut ws, &freqs, |f, omega, t| {
+                seen.push((f, omega, t.clone()));
+                Ok(())
+            })
+            .expect("lanes");
+            assert_eq!(seen.len(), freqs.len());
+            let mut ws1 = c.workspace();
+            for (f, omega, t) in seen {
+                let want = c.transfers(&mut ws1, omega, None).expect("one frequency");
+                let what = format!("{} obs, {nl} loads, modal {modal}, {f} Hz", obs.len());
+                assert_eq!(t.len(), want.len(), "{what}");
+                for (rows, want_rows) in t.iter().zip(&want) {
+                    for (row, want_row) in rows.iter().zip(want_rows) {
+                        assert_eq!(row.map(bits), want_row.map(bits), "{what}");
+                    }
+                }
+            }
+        }
+    }
+}

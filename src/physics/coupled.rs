@@ -392,30 +392,19 @@ impl Coupled {
         freqs_hz: &[f64],
         mut each: impl FnMut(f64, f64, &TransferSet) -> Result<()>,
     ) -> Result<()> {
-        // With a single coupled solve per frequency (one load, one observation point: the
-        // `psd` curve), packing it into lanes costs more than it saves (callgrind, the PSD
-        // curve N = 84: +0.6e6 instructions); with more (the decay-rate transfer rows, many
-        // observation points) the lanes win.
+        // The track block stays in lanes and every coupled solve is made in lanes (the
+        // `psd` curve's one solve per frequency included: with the block in lanes there is
+        // nothing to pack but the vehicle receptances).
         let nobs = self.obs_x.len();
-        let mut recs: Vec<TrackReceptances> = Vec::with_capacity(W);
-        if self.loads.len() * nobs < 2 {
-            return lane_groups(freqs_hz, |k, omegas| {
-                self.track_receptances_lanes(ws, omegas, &mut recs)?;
-                for ((&f, &omega), rec) in freqs_hz[k..].iter().zip(omegas).zip(&recs) {
-                    let t = self.transfers_from(rec, omega, None)?;
-                    each(f, omega, &t)?;
-                }
-                Ok(())
-            });
-        }
         let nl = self.loads.len();
         // per frequency and load: the vehicle receptance, and whether it was found
         let mut aw: Vec<Mat4> = Vec::with_capacity(W * nl);
         let mut found: Vec<bool> = Vec::with_capacity(W * nl);
         // per load and observation point: the lane solve (no lane ok where not made)
         let mut rows: Vec<([CL; 4], [bool; W])> = Vec::new();
+        let mut ao: Vec<[CL; 4]> = Vec::with_capacity(nobs);
         lane_groups(freqs_hz, |k, omegas| {
-            self.track_receptances_lanes(ws, omegas, &mut recs)?;
+            let ar = self.track_block_lanes(ws, omegas, &mut ao)?;
             let n = omegas.len();
             // a failure is redone, for its error, at its turn below
             aw.clear();
@@ -430,23 +419,19 @@ impl Coupled {
             // the coupled solves in lanes per load and observation point, where every lane
             // has its vehicle receptance (a partial group repeats its last frequency)
             rows.clear();
-            let ar = pack44(|i| &recs[i.min(n - 1)].0);
             for (l, load) in self.loads.iter().enumerate() {
                 let have = (0..n).all(|i| found[i * nl + l]);
                 let a = pack44(|i| &aw[i.min(n - 1) * nl + l]);
-                for o in 0..nobs {
+                for obs in &ao {
                     rows.push(if have {
-                        let ao = pack4(|i| &recs[i.min(n - 1)].1[o]);
-                        transfer_row_lanes(&ar, &ao, &a, load.k_h)
+                        transfer_row_lanes(&ar, obs, &a, load.k_h)
                     } else {
                         ([CL::ZERO; 4], [false; W])
                     });
                 }
             }
             // per frequency in order, as [`Coupled::transfers_from`] computes them
-            for (i, ((&f, &omega), (ar, ao))) in
-                freqs_hz[k..].iter().zip(omegas).zip(&recs).enumerate()
-            {
+            for (i, (&f, &omega)) in freqs_hz[k..].iter().zip(omegas).enumerate() {
                 let mut set: TransferSet = Vec::with_capacity(nl);
                 for (l, load) in self.loads.iter().enumerate() {
                     let fallback;
@@ -459,7 +444,9 @@ impl Coupled {
                     let mut out = Vec::with_capacity(nobs);
                     for (o, obs) in ao.iter().enumerate() {
                         out.push(lane_or(&rows[l * nobs + o], i, || {
-                            load.transfer(ar, obs, a, omega)
+                            let ar_i = ar.map(|r| r.map(|z| z.lane(i)));
+                            let obs_i = obs.map(|z| z.lane(i));
+                            load.transfer(&ar_i, &obs_i, a, omega)
                         })?);
                     }
                     set.push(out);
@@ -470,32 +457,32 @@ impl Coupled {
         })
     }
 
-    /// [`Coupled::track_receptances`] at the `1..=W` frequencies `omegas` rad/s, into `out`
-    /// (replaced), the track solved as one lane group.
-    fn track_receptances_lanes(
+    /// [`Coupled::track_receptances`] at the `1..=W` frequencies `omegas` rad/s in lanes
+    /// (lane `i` frequency `i`, the padding lanes repeating the last): `α_R` returned, `α_o`
+    /// per observation point into `ao` (replaced). The track is solved as one lane group;
+    /// the modal method, one frequency at a time, is packed.
+    fn track_block_lanes(
         &self,
         ws: &mut Workspace<'_>,
         omegas: &[f64],
-        out: &mut Vec<TrackReceptances>,
-    ) -> Result<()> {
-        out.clear();
+        ao: &mut Vec<[CL; 4]>,
+    ) -> Result<[[CL; 4]; 4]> {
+        ao.clear();
+        let nobs = self.obs_x.len();
         if self.modal.is_some() {
-            for &w in omegas {
-                out.push(self.track_receptances(ws, w)?);
-            }
-            return Ok(());
+            let recs = omegas
+                .iter()
+                .map(|&w| self.track_receptances(ws, w))
+                .collect::<Result<Vec<_>>>()?;
+            let n = recs.len();
+            ao.extend((0..nobs).map(|o| pack4(|i| &recs[i.min(n - 1)].1[o])));
+            return Ok(pack44(|i| &recs[i.min(n - 1)].0));
         }
         ws.lanes.refactor(omegas)?;
         ws.fallbacks += ws.lanes.dense_fallbacks();
         let cols = ws.lanes.receptance_block_in_lanes(&ws.points)?;
-        for i in 0..omegas.len() {
-            let ar = std::array::from_fn(|a| std::array::from_fn(|b| cols[a][b].lane(i)));
-            let ao = (0..self.obs_x.len())
-                .map(|o| std::array::from_fn(|b| cols[4 + o][b].lane(i)))
-                .collect();
-            out.push((ar, ao));
-        }
-        Ok(())
+        ao.extend((0..nobs).map(|o| std::array::from_fn(|b| cols[4 + o][b])));
+        Ok(std::array::from_fn(|a| std::array::from_fn(|b| cols[a][b])))
     }
 }
 
