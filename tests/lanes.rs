@@ -106,6 +106,21 @@ fn compare(plan: &TrackPlan, n: usize, group: &[f64], what: &str) {
     assert_eq!(lanes.len(), group.len());
     let mut block = vec![vec![vec![C64::new(0.0, 0.0); n]; n]; W];
     lanes.receptance_block(&points, &mut block).unwrap();
+    // the same block left in lanes: lane i the block of frequency i, the padding lanes
+    // repeating the last frequency's (in lanes or packed from the one-frequency fallback)
+    let in_lanes: Vec<Vec<lanes::CL>> = lanes.receptance_block_in_lanes(&points).unwrap().to_vec();
+    for i in 0..W {
+        let k = i.min(group.len() - 1);
+        for a in 0..n {
+            for b in 0..n {
+                assert_eq!(
+                    bits(in_lanes[a][b].lane(i)),
+                    bits(block[k][a][b]),
+                    "{what}: block in lanes ({a}, {b}), lane {i}"
+                );
+            }
+        }
+    }
     let sources = [n - 1, 0];
     let mut rows = vec![vec![vec![C64::new(0.0, 0.0); n]; 2]; W];
     lanes.receptances(&sources, &points, &mut rows).unwrap();
@@ -258,6 +273,8 @@ fn a_group_with_a_negligible_pivot_falls_back_whole() {
     lanes.refactor(&group).unwrap();
     assert_eq!(lanes.dense_fallbacks(), 1);
     compare(&plan, 2, &group, "negligible pivot in lane 3");
+    // a partial group falls back too, its padding lanes packed from its last frequency
+    compare(&plan, 2, &group[..5], "negligible pivot in lane 3 of 5");
 }
 
 /// What [`Factored::refactor`] refuses, a group refuses, naming the frequency; and a group

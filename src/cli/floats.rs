@@ -5,9 +5,11 @@
 //! such string when there are several). The standard library finds them with Grisu and a
 //! Dragon fallback, behind the `fmt` machinery; [`ryu`] finds the same digits (Adams, "Ryū:
 //! fast float-to-string conversion", PLDI 2018: shortest, then closest, ties to even, the
-//! interval's ends accepted for even mantissas as IEEE reading rounds them). Here ryu's text
-//! is taken apart into digits and a decimal exponent and written again in the standard
-//! library's layout:
+//! interval's ends accepted for even mantissas as IEEE reading rounds them). Where ryu's
+//! layout is already the standard one (its exponent form for `{:e}`, its decimal form less a
+//! whole number's `.0` for `{}`) its text is taken as it is; otherwise, and wherever a tie is
+//! possible ([`Decimal::tie_up`]), it is taken apart into digits and a decimal exponent and
+//! written again in the standard library's layout:
 //!
 //! - `{}`: never an exponent. `1.5`, `1000`, `0.00025`, `-0`.
 //! - `{:e}`: one digit before the point, the rest after it, `e` and the exponent without a
@@ -17,7 +19,7 @@
 //! compares both forms with `format!` over random bit patterns and the edge cases.
 //!
 //! Measured with callgrind on rolland's receptance task (7 455 numbers): the formatting went
-//! from about 5.7e6 instructions to about 1.3e6 (README, issue 11).
+//! from about 5.7e6 instructions to about 3.0e6 (README, issue 11, fifth pass).
 
 use std::fmt::Write as _;
 
@@ -147,35 +149,44 @@ fn odd_mantissa(x: f64) -> (u64, i32) {
     (m >> tz, e2 + tz as i32)
 }
 
-/// ryu's text of `x` (finite, nonzero) and whether it needs the slow path: a possible tie
-/// (16 digits or more and [`dyadic`]) or the other layout than the one asked for.
-#[inline]
-fn shortest(buf: &mut ryu::Buffer, x: f64, exp_form: bool) -> (&str, bool) {
+/// What both forms share, written to `out`: non-finite values (`inf`, `-inf`, `NaN` in both
+/// forms), zeros, and ryu's text where its layout is already the standard one of the form
+/// (`exp_form`: `{:e}`, else `{}`). `Some` the digits of `x` where the slow path must write
+/// them: the other layout, or a possible tie (16 digits or more and [`dyadic`]).
+fn fast(out: &mut String, x: f64, exp_form: bool) -> Option<Decimal> {
+    if !x.is_finite() {
+        let _ = write!(out, "{x}");
+        return None;
+    }
+    if x == 0.0 {
+        out.push_str(if x.is_sign_negative() { "-0" } else { "0" });
+        if exp_form {
+            out.push_str("e0");
+        }
+        return None;
+    }
+    let mut buf = ryu::Buffer::new();
     let s = buf.format_finite(x);
     // ryu's exponent is `e`, an optional `-` and at most three digits: its last five bytes
     let tail = &s.as_bytes()[s.len().saturating_sub(5)..];
-    let slow = (s.len() >= 16 && dyadic(x)) || tail.contains(&b'e') != exp_form;
-    (s, slow)
+    if (s.len() >= 16 && dyadic(x)) || tail.contains(&b'e') != exp_form {
+        return Some(Decimal::of(s, x));
+    }
+    // ryu's exponent layout is the standard one, and its decimal layout but for the `.0`
+    // of whole numbers
+    out.push_str(if exp_form {
+        s
+    } else {
+        s.strip_suffix(".0").unwrap_or(s)
+    });
+    None
 }
 
 /// `x` as `write!(out, "{x}")` writes it.
 pub fn push_display(out: &mut String, x: f64) {
-    if !x.is_finite() {
-        let _ = write!(out, "{x}");
+    let Some(d) = fast(out, x, false) else {
         return;
-    }
-    if x == 0.0 {
-        out.push_str(if x.is_sign_negative() { "-0" } else { "0" });
-        return;
-    }
-    let mut buf = ryu::Buffer::new();
-    let (s, slow) = shortest(&mut buf, x, false);
-    if !slow {
-        // ryu's decimal layout is the standard one but for the `.0` of whole numbers
-        out.push_str(s.strip_suffix(".0").unwrap_or(s));
-        return;
-    }
-    let d = Decimal::of(s, x);
+    };
     if d.negative {
         out.push('-');
     }
@@ -199,22 +210,9 @@ pub fn push_display(out: &mut String, x: f64) {
 
 /// `x` as `write!(out, "{x:e}")` writes it.
 pub fn push_exp(out: &mut String, x: f64) {
-    if !x.is_finite() {
-        let _ = write!(out, "{x:e}");
+    let Some(d) = fast(out, x, true) else {
         return;
-    }
-    if x == 0.0 {
-        out.push_str(if x.is_sign_negative() { "-0e0" } else { "0e0" });
-        return;
-    }
-    let mut buf = ryu::Buffer::new();
-    let (s, slow) = shortest(&mut buf, x, true);
-    if !slow {
-        // ryu's exponent layout is the standard one
-        out.push_str(s);
-        return;
-    }
-    let d = Decimal::of(s, x);
+    };
     if d.negative {
         out.push('-');
     }
@@ -225,21 +223,7 @@ pub fn push_exp(out: &mut String, x: f64) {
         out.push_str(&digits[1..]);
     }
     out.push('e');
-    if d.exp < 0 {
-        out.push('-');
-    }
-    let mut e = d.exp.unsigned_abs();
-    let mut text = [b'0'; 3];
-    let mut len = 0;
-    loop {
-        text[2 - len] = b'0' + (e % 10) as u8;
-        len += 1;
-        e /= 10;
-        if e == 0 || len == 3 {
-            break;
-        }
-    }
-    out.push_str(std::str::from_utf8(&text[3 - len..]).unwrap_or(""));
+    let _ = write!(out, "{}", d.exp);
 }
 
 #[cfg(test)]

@@ -626,7 +626,8 @@ impl<'p> FactoredLanes<'p> {
     /// [`FactoredLanes::receptance_block`] left in lanes: entry `[a][b]` of the returned
     /// rows holds `α(x_a, x_b)` of frequency `i` in lane `i`, the lanes past [`Self::len`]
     /// repeating the last frequency's. For callers that go on in lanes (the coupled solves
-    /// of [`crate::physics::coupled::MultiCoupled::position_transfers_lanes`]): the same bits
+    /// of [`crate::physics::coupled::MultiCoupled::position_transfers_lanes`] and
+    /// [`crate::physics::coupled::Coupled::for_each_transfers`]): the same bits
     /// without the round trip through one block per frequency. A group the lanes could not
     /// take is packed from its one-frequency blocks.
     pub fn receptance_block_in_lanes(&mut self, points: &[usize]) -> Result<&[Vec<CL>]> {
