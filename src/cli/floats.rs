@@ -152,7 +152,8 @@ fn odd_mantissa(x: f64) -> (u64, i32) {
 /// What both forms share, written to `out`: non-finite values (`inf`, `-inf`, `NaN` in both
 /// forms), zeros, and ryu's text where its layout is already the standard one of the form
 /// (`exp_form`: `{:e}`, else `{}`). `Some` the digits of `x` where the slow path must write
-/// them: the other layout, or a possible tie (16 digits or more and [`dyadic`]).
+/// them (its sign already written): the other layout, or a possible tie (16 digits or more
+/// and [`dyadic`]).
 fn fast(out: &mut String, x: f64, exp_form: bool) -> Option<Decimal> {
     if !x.is_finite() {
         let _ = write!(out, "{x}");
@@ -170,7 +171,11 @@ fn fast(out: &mut String, x: f64, exp_form: bool) -> Option<Decimal> {
     // ryu's exponent is `e`, an optional `-` and at most three digits: its last five bytes
     let tail = &s.as_bytes()[s.len().saturating_sub(5)..];
     if (s.len() >= 16 && dyadic(x)) || tail.contains(&b'e') != exp_form {
-        return Some(Decimal::of(s, x));
+        let d = Decimal::of(s, x);
+        if d.negative {
+            out.push('-');
+        }
+        return Some(d);
     }
     // ryu's exponent layout is the standard one, and its decimal layout but for the `.0`
     // of whole numbers
@@ -187,9 +192,6 @@ pub fn push_display(out: &mut String, x: f64) {
     let Some(d) = fast(out, x, false) else {
         return;
     };
-    if d.negative {
-        out.push('-');
-    }
     let digits = d.digits();
     if d.exp >= 0 {
         let int = d.exp as usize + 1;
@@ -213,9 +215,6 @@ pub fn push_exp(out: &mut String, x: f64) {
     let Some(d) = fast(out, x, true) else {
         return;
     };
-    if d.negative {
-        out.push('-');
-    }
     let digits = d.digits();
     out.push_str(&digits[..1]);
     if d.n > 1 {
