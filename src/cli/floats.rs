@@ -154,6 +154,7 @@ fn odd_mantissa(x: f64) -> (u64, i32) {
 /// (`exp_form`: `{:e}`, else `{}`). `Some` the digits of `x` where the slow path must write
 /// them (its sign already written): the other layout, or a possible tie (16 digits or more
 /// and [`dyadic`]).
+#[inline(always)]
 fn fast(out: &mut String, x: f64, exp_form: bool) -> Option<Decimal> {
     if !x.is_finite() {
         let _ = write!(out, "{x}");
