@@ -98,6 +98,25 @@ fn lane_or(
     }
 }
 
+/// Rows `r0..r0 + 4`, columns `0..4` of a receptance block in lanes
+/// ([`FactoredLanes::receptance_block_in_lanes`]) as a 4×4 lane block.
+#[inline(always)]
+fn lane_rows4(cols: &[Vec<CL>], r0: usize) -> [[CL; 4]; 4] {
+    std::array::from_fn(|r| std::array::from_fn(|c| cols[r0 + r][c]))
+}
+
+/// Row `r`, columns `0..4` of a receptance block in lanes.
+#[inline(always)]
+fn lane_row4(cols: &[Vec<CL>], r: usize) -> [CL; 4] {
+    std::array::from_fn(|c| cols[r][c])
+}
+
+/// Lane `i` of `(α_R, α_o)` in lanes: one frequency's, for its solve alone.
+#[inline(always)]
+fn lane_of(ar: &[[CL; 4]; 4], ao: &[CL; 4], i: usize) -> ([[C64; 4]; 4], [C64; 4]) {
+    (ar.map(|r| r.map(|z| z.lane(i))), ao.map(|z| z.lane(i)))
+}
+
 /// A 4×4 block per lane packed into lanes (lane `i` from `m(i)`).
 #[inline(always)]
 fn pack44<'a>(m: impl Fn(usize) -> &'a [[C64; 4]; 4]) -> [[CL; 4]; 4] {
@@ -444,8 +463,7 @@ impl Coupled {
                     let mut out = Vec::with_capacity(nobs);
                     for (o, obs) in ao.iter().enumerate() {
                         out.push(lane_or(&rows[l * nobs + o], i, || {
-                            let ar_i = ar.map(|r| r.map(|z| z.lane(i)));
-                            let obs_i = obs.map(|z| z.lane(i));
+                            let (ar_i, obs_i) = lane_of(&ar, obs, i);
                             load.transfer(&ar_i, &obs_i, a, omega)
                         })?);
                     }
@@ -481,8 +499,8 @@ impl Coupled {
         ws.lanes.refactor(omegas)?;
         ws.fallbacks += ws.lanes.dense_fallbacks();
         let cols = ws.lanes.receptance_block_in_lanes(&ws.points)?;
-        ao.extend((0..nobs).map(|o| std::array::from_fn(|b| cols[4 + o][b])));
-        Ok(std::array::from_fn(|a| std::array::from_fn(|b| cols[a][b])))
+        ao.extend((0..nobs).map(|o| lane_row4(cols, 4 + o)));
+        Ok(lane_rows4(cols, 0))
     }
 }
 
@@ -685,8 +703,7 @@ impl MultiCoupled {
         let cols = ws
             .lanes
             .receptance_block_in_lanes(&[b, b + 1, b + 2, b + 3, b + 4])?;
-        let ar: [[CL; 4]; 4] = std::array::from_fn(|r| std::array::from_fn(|c| cols[r][c]));
-        let ao: [CL; 4] = std::array::from_fn(|c| cols[4][c]);
+        let (ar, ao) = (lane_rows4(cols, 0), lane_row4(cols, 4));
         // the coupled solves in lanes; a lane whose solve does not go through is solved
         // alone, for its value or its error
         let n = ws.lanes.len();
@@ -699,8 +716,7 @@ impl MultiCoupled {
         for (i, aw_i) in a_w[..n].iter().enumerate() {
             for ((load, aw), row) in self.loads.iter().zip(aw_i).zip(&rows) {
                 out.push(lane_or(row, i, || {
-                    let ar_i = ar.map(|r| r.map(|z| z.lane(i)));
-                    let ao_i = ao.map(|z| z.lane(i));
+                    let (ar_i, ao_i) = lane_of(&ar, &ao, i);
                     load.transfer(&ar_i, &ao_i, aw, ws.lanes.omega(i))
                 })?);
             }

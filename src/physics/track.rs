@@ -607,18 +607,11 @@ impl<'p> FactoredLanes<'p> {
     }
 
     /// [`Factored::receptance_block`] at every frequency of the group: `out[i]` for the
-    /// `i`-th (each at least `points.len()` square).
+    /// `i`-th (each at least `points.len()` square), unpacked from
+    /// [`FactoredLanes::receptance_block_in_lanes`].
     pub fn receptance_block(&mut self, points: &[usize], out: &mut [Vec<Vec<C64>>]) -> Result<()> {
-        self.check()?;
-        if !self.in_lanes {
-            for (f, o) in self.single[..self.n].iter_mut().zip(out.iter_mut()) {
-                f.receptance_block(points, o)?;
-            }
-            return Ok(());
-        }
         let m = points.len();
-        self.lane_buffers(m, m);
-        self.lanes.receptance_block_lanes(points, &mut self.cols)?;
+        self.receptance_block_in_lanes(points)?;
         self.unpack(m, m, out);
         Ok(())
     }
