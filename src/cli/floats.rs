@@ -304,15 +304,9 @@ mod tests {
             check(x);
             check(-x);
         }
-        // random bit patterns (splitmix64), and random values in the CSVs' ranges
-        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut next = || {
-            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-            z ^ (z >> 31)
-        };
+        // random bit patterns (the crate's SplitMix64), and random values in the CSVs' ranges
+        let mut rng = crate::physics::track::SplitMix64::new(0x9e37_79b9_7f4a_7c15);
+        let mut next = || rng.next_u64();
         for _ in 0..150_000 {
             let bits = next();
             check(f64::from_bits(bits));
