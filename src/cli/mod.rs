@@ -48,35 +48,92 @@ pub enum Command {
     /// Track receptance α(at, from) in m/N over a frequency grid → CSV on stdout:
     /// frequency_hz,re_m_per_n,im_m_per_n,abs_m_per_n
     #[command(allow_negative_numbers = true)]
-    Receptance(ReceptanceArgs),
+    Receptance(Lazy<ReceptanceArgs>),
     /// Rail displacement PSD at the observation point → CSV on stdout:
     /// frequency_hz,psd_m2_per_hz
     #[command(allow_negative_numbers = true)]
-    Psd(PsdArgs),
+    Psd(Lazy<PsdArgs>),
     /// Sweep sleeper counts: worst-case objective over the speed, load (and position)
     /// envelope, ranked → CSV on stdout starting with
     /// sleepers,spacing_m,worst_peak_m2_per_hz,peak_frequency_hz,worst_speed_kmh,worst_load,rank
     #[command(allow_negative_numbers = true)]
-    Sweep(SweepArgs),
+    Sweep(Lazy<SweepArgs>),
     /// EN 15461 track decay rate per one-third-octave band (100–5000 Hz) against the
     /// EN ISO 3095 / TSI limit → CSV on stdout: band_hz,decay_db_per_m,limit_db_per_m
     #[command(allow_negative_numbers = true)]
-    Decay(DecayArgs),
+    Decay(Lazy<DecayArgs>),
     /// Sweep, rank, refine the best counts (study `[search] refine`) and verify the ranking
     /// with decay rates → Markdown (or --json) on stdout.
     #[command(allow_negative_numbers = true, visible_alias = "optimize")]
-    Optimise(OptimiseArgs),
+    Optimise(Lazy<OptimiseArgs>),
     /// Run study files in batch (default: the built-in study) and write their reports to
     /// `<out>/<study>/`: report.md, figures/*.svg, tables/*.csv, results.json,
     /// study.resolved.json. Finished cases are kept: a killed run started again does only the
     /// rest.
-    Run(RunArgs),
+    Run(Lazy<RunArgs>),
     /// Combine shard folders of `sleeper run --shard` into exactly what one run gives.
-    Merge(MergeArgs),
+    Merge(Lazy<MergeArgs>),
     /// Time-domain moving train (Zhai's method, Hertz contact) → CSV on stdout:
     /// frequency_hz,psd_m2_per_hz,fd_psd_m2_per_hz; --out DIR for time histories and lines.
     #[command(allow_negative_numbers = true)]
-    Simulate(crate::cli::simulate::SimulateArgs),
+    Simulate(Lazy<crate::cli::simulate::SimulateArgs>),
+}
+
+/// A subcommand's arguments, declared to clap only when that subcommand is the one parsed
+/// (or its help is shown): [`clap::Command::defer`]. Building every subcommand's arguments
+/// for every call was about 0.25e6 instructions of clap's 0.37e6 (a third of a short run's
+/// user-space work); the parsed result, help texts and errors are clap's own either way.
+#[derive(Debug)]
+pub struct Lazy<T>(pub T);
+
+impl<T> std::ops::Deref for Lazy<T> {
+    type Target = T;
+    fn deref(&self) -> &T {
+        &self.0
+    }
+}
+
+impl<T: Args> Args for Lazy<T> {
+    fn augment_args(cmd: clap::Command) -> clap::Command {
+        cmd.defer(|c| keep_about(c, T::augment_args))
+    }
+    fn augment_args_for_update(cmd: clap::Command) -> clap::Command {
+        cmd.defer(|c| keep_about(c, T::augment_args_for_update))
+    }
+    fn group_id() -> Option<clap::Id> {
+        T::group_id()
+    }
+}
+
+/// `augment` on `cmd`, keeping the subcommand's own description: the arguments struct's
+/// doc comment sets one too, which the subcommand's overrode when it was applied first.
+fn keep_about(cmd: clap::Command, augment: fn(clap::Command) -> clap::Command) -> clap::Command {
+    let about = cmd.get_about().cloned();
+    let long_about = cmd.get_long_about().cloned();
+    let cmd = augment(cmd);
+    let cmd = match about {
+        Some(a) => cmd.about(a),
+        None => cmd.about(clap::builder::Resettable::Reset),
+    };
+    match long_about {
+        Some(a) => cmd.long_about(a),
+        None => cmd.long_about(clap::builder::Resettable::Reset),
+    }
+}
+
+impl<T: clap::FromArgMatches> clap::FromArgMatches for Lazy<T> {
+    fn from_arg_matches(m: &clap::ArgMatches) -> Result<Self, clap::Error> {
+        T::from_arg_matches(m).map(Lazy)
+    }
+    fn from_arg_matches_mut(m: &mut clap::ArgMatches) -> Result<Self, clap::Error> {
+        T::from_arg_matches_mut(m).map(Lazy)
+    }
+    fn update_from_arg_matches(&mut self, m: &clap::ArgMatches) -> Result<(), clap::Error> {
+        self.0.update_from_arg_matches(m)
+    }
+    fn update_from_arg_matches_mut(&mut self, m: &mut clap::ArgMatches) -> Result<(), clap::Error> {
+        self.0.update_from_arg_matches_mut(m)
+    }
 }
 
 #[derive(Args, Debug)]
@@ -384,12 +441,36 @@ impl From<InvalidInput> for CliError {
     }
 }
 
+/// Start rayon's global pool on a helper thread while the arguments are parsed and the study
+/// is read, for the commands that will run on it (no `--threads`: that builds a pool of its
+/// own): finding the thread count (cgroup quotas) and starting the workers took about
+/// 0.35 ms of a 7 ms `receptance` run, in series before the first frequency. The pool is
+/// the same either way (rayon builds it once, whichever thread asks first); the helper is
+/// detached, and a process that exits earlier (an input error) just does not wait for it.
+fn warm_global_pool(args: &[OsString]) {
+    let sub = args.get(1).and_then(|a| a.to_str());
+    let pooled = matches!(
+        sub,
+        None | Some("receptance" | "psd" | "decay" | "sweep" | "optimise" | "run")
+    );
+    let own_or_none = args.iter().skip(1).any(|a| {
+        a.to_str().is_none_or(|s| {
+            s.starts_with("--threads") || matches!(s, "-h" | "--help" | "-V" | "--version")
+        })
+    });
+    if pooled && !own_or_none {
+        let _ = std::thread::Builder::new().spawn(rayon::current_num_threads);
+    }
+}
+
 /// Run the CLI with these arguments; returns the exit code.
 pub fn run<I, T>(args: I) -> i32
 where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
+    let args: Vec<OsString> = args.into_iter().map(Into::into).collect();
+    warm_global_pool(&args);
     // Parallelism comes from rayon across cases; faer's dense kernels run sequentially inside.
     faer::set_global_parallelism(faer::Par::Seq);
     let cli = match Cli::try_parse_from(args) {
@@ -417,10 +498,11 @@ where
             return EXIT_INPUT;
         }
     };
-    match execute(&cli) {
-        Ok(bytes) => {
+    match execute_parts(&cli) {
+        Ok(parts) => {
             let mut out = std::io::stdout().lock();
-            match out.write_all(&bytes).and_then(|_| out.flush()) {
+            let written = parts.iter().try_for_each(|p| out.write_all(p));
+            match written.and_then(|_| out.flush()) {
                 Ok(()) => 0,
                 // a closed pipe (`| head`) is not an error worth a message
                 Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => 0,
@@ -439,22 +521,31 @@ where
 
 /// Run a parsed command and return what goes to stdout.
 pub fn execute(cli: &Cli) -> Result<Vec<u8>, CliError> {
-    let default_run = Command::Run(RunArgs {
+    Ok(execute_parts(cli)?.concat())
+}
+
+/// What goes to stdout, in parts to be written in order: the frequency sweeps return their
+/// header and each chunk's rows as they were written on the workers, so a long CSV is never
+/// copied into one more buffer (for rolland's task that copy and its fresh pages were about
+/// 0.2 ms of 7). Everything is computed before anything is written (no half-written output).
+fn execute_parts(cli: &Cli) -> Result<Vec<Vec<u8>>, CliError> {
+    let default_run = Command::Run(Lazy(RunArgs {
         studies: Vec::new(),
         out: PathBuf::from("reports"),
         shard: None,
         threads: None,
-    });
-    match cli.command.as_ref().unwrap_or(&default_run) {
-        Command::Receptance(a) => receptance(a),
-        Command::Psd(a) => psd(a),
+    }));
+    let one = match cli.command.as_ref().unwrap_or(&default_run) {
+        Command::Receptance(a) => return receptance(a),
+        Command::Psd(a) => return psd(a),
         Command::Sweep(a) => sweep_cmd(a),
         Command::Decay(a) => decay_cmd(a),
         Command::Optimise(a) => optimise_cmd(a),
         Command::Run(a) => run_cmd(a),
         Command::Merge(a) => merge_cmd(a),
         Command::Simulate(a) => crate::cli::simulate::simulate(a),
-    }
+    };
+    Ok(vec![one?])
 }
 
 /// Load the study (or the paper defaults).
@@ -542,7 +633,7 @@ fn check_on_rail(flag: &str, x: f64, l: f64) -> Result<(), CliError> {
     }
 }
 
-fn receptance(a: &ReceptanceArgs) -> Result<Vec<u8>, CliError> {
+fn receptance(a: &ReceptanceArgs) -> Result<Vec<Vec<u8>>, CliError> {
     let mut model = load_model(a.common.study.as_deref())?;
     apply_sleepers(&mut model, a.common.sleepers)?;
     let l = model.layout.length_m;
@@ -594,13 +685,13 @@ fn receptance(a: &ReceptanceArgs) -> Result<Vec<u8>, CliError> {
             })?
         }
     };
-    Ok(joined_csv(
+    Ok(csv_parts(
         "frequency_hz,re_m_per_n,im_m_per_n,abs_m_per_n\n",
         parts,
     )?)
 }
 
-fn psd(a: &PsdArgs) -> Result<Vec<u8>, CliError> {
+fn psd(a: &PsdArgs) -> Result<Vec<Vec<u8>>, CliError> {
     let mut model = load_model(a.common.study.as_deref())?;
     apply_sleepers(&mut model, a.common.sleepers)?;
     if !(a.speed.is_finite() && a.speed > 0.0) {
@@ -644,7 +735,7 @@ fn psd(a: &PsdArgs) -> Result<Vec<u8>, CliError> {
     let parts = par_csv(a.common.threads, &freqs, 32, row, |chunk| {
         coupled.psd_curve(&model, chunk, speed, 0, 0)
     })?;
-    Ok(joined_csv("frequency_hz,psd_m2_per_hz\n", parts)?)
+    Ok(csv_parts("frequency_hz,psd_m2_per_hz\n", parts)?)
 }
 
 /// Parse `FROM..TO` (inclusive integers) or a comma list of integers.
@@ -1009,8 +1100,8 @@ type CsvPart = (String, Option<crate::error::Error>);
 /// Solve `freqs` in ordered chunks on `threads` workers (or the global pool) with `solve`,
 /// and write each chunk's rows (`row`, about `row_bytes` each) on the worker that solved
 /// it: the CSV text of a row does not depend on the chunking, so the joined text
-/// ([`joined_csv`]) is the same for every thread count. An error of `solve` is returned at
-/// once; an error of `row` is kept with its chunk so that [`joined_csv`] reports the
+/// ([`csv_parts`]) is the same for every thread count. An error of `solve` is returned at
+/// once; an error of `row` is kept with its chunk so that [`csv_parts`] reports the
 /// first failing row in frequency order, as a serial loop would.
 fn par_csv<T>(
     threads: Option<usize>,
@@ -1034,18 +1125,24 @@ fn par_csv<T>(
     })??)
 }
 
-/// `header` and the chunks of [`par_csv`] in order, or the first failing row's error.
-fn joined_csv(header: &str, parts: Vec<CsvPart>) -> crate::error::Result<Vec<u8>> {
-    let len = header.len() + parts.iter().map(|(t, _)| t.len()).sum::<usize>();
-    let mut out = String::with_capacity(len);
-    out.push_str(header);
+/// `header` and the chunks of [`par_csv`] in order, each as it was written, or the first
+/// failing row's error.
+fn csv_parts(header: &str, parts: Vec<CsvPart>) -> crate::error::Result<Vec<Vec<u8>>> {
+    let mut out = Vec::with_capacity(parts.len() + 1);
+    out.push(header.as_bytes().to_vec());
     for (text, failed) in parts {
         if let Some(e) = failed {
             return Err(e);
         }
-        out.push_str(&text);
+        out.push(text.into_bytes());
     }
-    Ok(out.into_bytes())
+    Ok(out)
+}
+
+/// [`csv_parts`] joined into one text.
+#[cfg(test)]
+fn joined_csv(header: &str, parts: Vec<CsvPart>) -> crate::error::Result<Vec<u8>> {
+    Ok(csv_parts(header, parts)?.concat())
 }
 
 /// Decay-rate check of one count: EN 15461 mean over the bands inside the objective band,
@@ -1483,6 +1580,44 @@ fn merge_cmd(a: &MergeArgs) -> Result<Vec<u8>, CliError> {
 mod tests {
     use super::{joined_csv, par_csv};
     use std::fmt::Write as _;
+
+    /// The subcommands' arguments are declared only when a subcommand is built
+    /// ([`super::Lazy`]); building keeps each subcommand's own description (its arguments
+    /// struct's doc comment would otherwise replace it: `sweep`, `optimise`, `simulate`)
+    /// and adds its flags.
+    #[test]
+    fn lazy_subcommands_keep_their_descriptions_and_get_their_flags() {
+        use clap::CommandFactory;
+        let text = |s: Option<&clap::builder::StyledStr>| s.map(|s| s.to_string());
+        let mut cmd = super::Cli::command();
+        let before: Vec<_> = cmd
+            .get_subcommands()
+            .map(|c| {
+                let flags = c.get_arguments().count();
+                let name = c.get_name().to_string();
+                (name, text(c.get_about()), text(c.get_long_about()), flags)
+            })
+            .collect();
+        assert_eq!(before.len(), 8, "{before:?}");
+        cmd.build();
+        for (name, about, long_about, flags) in before {
+            let c = cmd
+                .find_subcommand(&name)
+                .unwrap_or_else(|| panic!("{name}: gone after build"));
+            assert!(about.is_some(), "{name}: no description");
+            assert_eq!(text(c.get_about()), about, "{name}: description");
+            assert_eq!(
+                text(c.get_long_about()),
+                long_about,
+                "{name}: long description"
+            );
+            assert_eq!(flags, 0, "{name}: flags declared before build");
+            assert!(
+                c.get_arguments().count() > 1,
+                "{name}: no flags after build"
+            );
+        }
+    }
 
     /// Rows written on the workers join to the serial text for every thread count, and a
     /// failing row is reported as a serial loop would: the first in frequency order, even
