@@ -441,36 +441,12 @@ impl From<InvalidInput> for CliError {
     }
 }
 
-/// Start rayon's global pool on a helper thread while the arguments are parsed and the study
-/// is read, for the commands that will run on it (no `--threads`: that builds a pool of its
-/// own): finding the thread count (cgroup quotas) and starting the workers took about
-/// 0.35 ms of a 7 ms `receptance` run, in series before the first frequency. The pool is
-/// the same either way (rayon builds it once, whichever thread asks first); the helper is
-/// detached, and a process that exits earlier (an input error) just does not wait for it.
-fn warm_global_pool(args: &[OsString]) {
-    let sub = args.get(1).and_then(|a| a.to_str());
-    let pooled = matches!(
-        sub,
-        None | Some("receptance" | "psd" | "decay" | "sweep" | "optimise" | "run")
-    );
-    let own_or_none = args.iter().skip(1).any(|a| {
-        a.to_str().is_none_or(|s| {
-            s.starts_with("--threads") || matches!(s, "-h" | "--help" | "-V" | "--version")
-        })
-    });
-    if pooled && !own_or_none {
-        let _ = std::thread::Builder::new().spawn(rayon::current_num_threads);
-    }
-}
-
 /// Run the CLI with these arguments; returns the exit code.
 pub fn run<I, T>(args: I) -> i32
 where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
-    let args: Vec<OsString> = args.into_iter().map(Into::into).collect();
-    warm_global_pool(&args);
     // Parallelism comes from rayon across cases; faer's dense kernels run sequentially inside.
     faer::set_global_parallelism(faer::Par::Seq);
     let cli = match Cli::try_parse_from(args) {
