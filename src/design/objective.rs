@@ -1024,6 +1024,7 @@ impl Evaluator {
             .map(|r| r.iter().map(|z| z.norm()).sum::<f64>().powi(2))
             .collect();
         let speeds = &self.env.speeds_kmh;
+        let t_parts = rows_by_part(&t, nl);
         let mut scan = Scan {
             ev: self,
             model,
@@ -1031,6 +1032,7 @@ impl Evaluator {
             wheel_x,
             t,
             tabs2,
+            t_parts,
             inputs: Vec::with_capacity(speeds.len()),
             scratch: RefCell::new(ScanScratch::default()),
         };
@@ -1271,6 +1273,9 @@ struct Scan<'a> {
     t: Vec<[C64; 4]>,
     /// `(Σ_j |t_j|)²` per `t` entry (the comb-free bound without `G_r·w`).
     tabs2: Vec<f64>,
+    /// `t` by load and part for the grid curves ([`Scan::curves`]): `t_parts[(l·8 + c)·nf + k]`
+    /// is part `c` (`re t_0, im t_0, re t_1, …, im t_3`) of `t[k·nl + l]`.
+    t_parts: Vec<f64>,
     /// `G_r·w` on the grid per grid speed: `inputs[speed index][k]` (filled by
     /// [`Scan::curves`]).
     inputs: Vec<Vec<f64>>,
@@ -1287,8 +1292,9 @@ struct ScanScratch {
     g: Vec<f64>,
     /// Per grid point: its envelope bound (with the margin) reaches the value to beat.
     reach: Vec<bool>,
-    /// The wheel phase factors at every grid frequency ([`Scan::curves`]).
-    phases: Vec<[C64; 4]>,
+    /// The wheel phase factors of wheels 2–4 at every grid frequency ([`Scan::curves`]), by
+    /// part: `phases[c·nf + k]`, `c` = re, im of wheel 2, then wheel 3, then wheel 4.
+    phases: Vec<f64>,
 }
 
 /// Sub-grid points per comb period.
@@ -1381,30 +1387,26 @@ impl Scan<'_> {
     /// input `G_r·w` per grid frequency at `v` ([`Scan::grid_input`]). Phases come from one
     /// recurrence shared by the loads.
     fn curves(&self, v: f64, input: &[f64], out: &mut [Vec<f64>]) -> Result<()> {
-        let nl = self.nl();
         let freqs = &self.ev.freqs;
-        for o in out.iter_mut() {
-            o.clear();
-        }
         // the phases of every grid frequency (shared by the loads), then one tight loop per
         // load: the same operations in the same order as a loop over (frequency, load)
+        let nf = freqs.len();
         let mut scratch = self.scratch.borrow_mut();
+        // every entry of `phases` and of `out` is written below: sized once, not zeroed
         let phases = &mut scratch.phases;
-        phases.clear();
+        phases.resize(6 * nf, 0.0);
         let mut ph = Phases::new(self.dx(), v, freqs[0], self.ev.env.df_hz);
-        phases.extend((0..freqs.len()).map(|_| ph.next_phases()));
-        let rows = self.t.chunks_exact(nl);
+        for k in 0..nf {
+            let p = ph.next_phases();
+            for j in 0..3 {
+                phases[2 * j * nf + k] = p[j + 1].re;
+                phases[(2 * j + 1) * nf + k] = p[j + 1].im;
+            }
+        }
         for (l, o) in out.iter_mut().enumerate() {
-            o.extend(
-                rows.clone()
-                    .zip(phases.iter())
-                    .zip(input)
-                    .map(|((row, p), &g_in)| {
-                        let t = &row[l];
-                        let h = t[0] + t[1] * p[1] + t[2] * p[2] + t[3] * p[3];
-                        h.norm_sqr() * g_in
-                    }),
-            );
+            o.resize(nf, 0.0);
+            let t = &self.t_parts[l * 8 * nf..(l + 1) * 8 * nf];
+            grid_curve(nf, t, phases, &input[..nf], o);
         }
         // the first non-finite value in (frequency, load) order, as that loop would stop at
         let first = out
@@ -1749,6 +1751,54 @@ impl Scan<'_> {
 /// recurrence (one multiplication per wheel per step instead of a sine and a cosine),
 /// reseeded exactly every [`RESEED`] steps so the rounding drift stays below 1e-13. The
 /// leading wheel's factor is 1 exactly (`x_1 − x_1 = 0`) and is never computed.
+/// `t` (`t[k·nl + l]`, `nf = t.len()/nl` frequencies) by load and part: `(l·8 + c)·nf + k`,
+/// `c` = re, im of `t_0`, then of `t_1`, `t_2`, `t_3` ([`Scan::t_parts`]).
+fn rows_by_part(t: &[[C64; 4]], nl: usize) -> Vec<f64> {
+    let nf = t.len() / nl.max(1);
+    let mut parts = vec![0.0; nl * 8 * nf];
+    for (i, row) in t.iter().enumerate() {
+        let (k, l) = (i / nl, i % nl);
+        for (j, z) in row.iter().enumerate() {
+            parts[(l * 8 + 2 * j) * nf + k] = z.re;
+            parts[(l * 8 + 2 * j + 1) * nf + k] = z.im;
+        }
+    }
+    parts
+}
+
+crate::physics::lanes::widest! {
+    /// The weighted PSD of one load on the grid, `out[k] = |t_0 + t_1·p_1 + t_2·p_2 +
+    /// t_3·p_3|²·input[k]`, from `t` and the phases by part ([`rows_by_part`],
+    /// [`ScanScratch::phases`]): `num-complex`'s operations in its order (the products
+    /// `re = a·c − b·d`, `im = a·d + b·c`, the sums left to right, `|h|² = re² + im²`), each
+    /// frequency on its own, so the same bits as the loop over `[C64; 4]` rows; in separate
+    /// arrays the compiler runs them several frequencies per instruction, in the widest
+    /// vector instructions the CPU has.
+    fn grid_curve(nf: usize, t: &[f64], p: &[f64], input: &[f64], out: &mut [f64]) -> () {
+        #[inline(always)]
+        fn part(s: &[f64], c: usize, nf: usize) -> &[f64] {
+            &s[c * nf..][..nf]
+        }
+        let (t0r, t0i, t1r, t1i) = (part(t, 0, nf), part(t, 1, nf), part(t, 2, nf), part(t, 3, nf));
+        let (t2r, t2i, t3r, t3i) = (part(t, 4, nf), part(t, 5, nf), part(t, 6, nf), part(t, 7, nf));
+        let (p1r, p1i, p2r, p2i) = (part(p, 0, nf), part(p, 1, nf), part(p, 2, nf), part(p, 3, nf));
+        let (p3r, p3i) = (part(p, 4, nf), part(p, 5, nf));
+        let out = &mut out[..nf];
+        let input = &input[..nf];
+        for k in 0..nf {
+            let m1r = t1r[k] * p1r[k] - t1i[k] * p1i[k];
+            let m1i = t1r[k] * p1i[k] + t1i[k] * p1r[k];
+            let m2r = t2r[k] * p2r[k] - t2i[k] * p2i[k];
+            let m2i = t2r[k] * p2i[k] + t2i[k] * p2r[k];
+            let m3r = t3r[k] * p3r[k] - t3i[k] * p3i[k];
+            let m3i = t3r[k] * p3i[k] + t3i[k] * p3r[k];
+            let hr = t0r[k] + m1r + m2r + m3r;
+            let hi = t0i[k] + m1i + m2i + m3i;
+            out[k] = (hr * hr + hi * hi) * input[k];
+        }
+    }
+}
+
 struct Phases {
     dx: [f64; 4],
     v: f64,
@@ -1940,4 +1990,52 @@ pub fn third_octave_bands(lo: f64, hi: f64) -> Vec<(f64, f64)> {
         out.push((lo, hi));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{grid_curve, rows_by_part};
+    use crate::C64;
+
+    /// The grid curves by part give the bits of the loop over `[C64; 4]` rows that they
+    /// replaced (`num-complex`'s products and sums in its order), for every load of a
+    /// table, over values spanning many magnitudes and both signs.
+    #[test]
+    fn grid_curve_gives_the_bits_of_the_complex_rows() {
+        let mut rng = crate::physics::track::SplitMix64::new(0x5eed_c0de);
+        let mut z = || {
+            let mag = 10f64.powi((rng.next_u64() % 40) as i32 - 20);
+            C64::new(rng.normal() * mag, rng.normal() * mag)
+        };
+        let (nf, nl) = (1501, 4);
+        let t: Vec<[C64; 4]> = (0..nf * nl).map(|_| [z(), z(), z(), z()]).collect();
+        let p: Vec<[C64; 4]> = (0..nf)
+            .map(|_| [C64::new(1.0, 0.0), z(), z(), z()])
+            .collect();
+        let input: Vec<f64> = (0..nf).map(|k| 1e-9 * (1.0 + k as f64).sqrt()).collect();
+        let parts = rows_by_part(&t, nl);
+        let mut phases = vec![0.0; 6 * nf];
+        for (k, pk) in p.iter().enumerate() {
+            for j in 0..3 {
+                phases[2 * j * nf + k] = pk[j + 1].re;
+                phases[(2 * j + 1) * nf + k] = pk[j + 1].im;
+            }
+        }
+        for l in 0..nl {
+            let mut out = vec![f64::NAN; nf];
+            grid_curve(
+                nf,
+                &parts[l * 8 * nf..(l + 1) * 8 * nf],
+                &phases,
+                &input,
+                &mut out,
+            );
+            for k in 0..nf {
+                let r = &t[k * nl + l];
+                let h = r[0] + r[1] * p[k][1] + r[2] * p[k][2] + r[3] * p[k][3];
+                let want = h.norm_sqr() * input[k];
+                assert_eq!(out[k].to_bits(), want.to_bits(), "load {l}, frequency {k}");
+            }
+        }
+    }
 }
