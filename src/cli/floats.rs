@@ -23,7 +23,7 @@
 //!
 //! Measured with callgrind on rolland's receptance task (7 455 numbers): the formatting went
 //! from about 5.7e6 instructions to about 3.0e6 (README, issue 11, fifth pass), the whole
-//! numbers' integer path took off about 0.6e6 more (sixth pass).
+//! numbers' integer path took off about 0.9e6 more (sixth pass).
 
 use std::fmt::Write as _;
 

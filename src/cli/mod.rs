@@ -81,8 +81,9 @@ pub enum Command {
 
 /// A subcommand's arguments, declared to clap only when that subcommand is the one parsed
 /// (or its help is shown): [`clap::Command::defer`]. Building every subcommand's arguments
-/// for every call was about 0.25e6 instructions of clap's 0.37e6 (a third of a short run's
-/// user-space work); the parsed result, help texts and errors are clap's own either way.
+/// for every call was about 0.25e6 instructions of clap's 0.37e6, of the 1.23e6 of a
+/// 2-frequency `receptance` run; the parsed result, help texts and errors are clap's own
+/// either way.
 #[derive(Debug)]
 pub struct Lazy<T>(pub T);
 

@@ -1747,10 +1747,6 @@ impl Scan<'_> {
     }
 }
 
-/// Wheel phase factors `e^{iω(x_j − x_1)/V}` along `f₀ + i·h`, i = 0, 1, …, by complex
-/// recurrence (one multiplication per wheel per step instead of a sine and a cosine),
-/// reseeded exactly every [`RESEED`] steps so the rounding drift stays below 1e-13. The
-/// leading wheel's factor is 1 exactly (`x_1 − x_1 = 0`) and is never computed.
 /// `t` (`t[k·nl + l]`, `nf = t.len()/nl` frequencies) by load and part: `(l·8 + c)·nf + k`,
 /// `c` = re, im of `t_0`, then of `t_1`, `t_2`, `t_3` ([`Scan::t_parts`]).
 fn rows_by_part(t: &[[C64; 4]], nl: usize) -> Vec<f64> {
@@ -1799,6 +1795,10 @@ crate::physics::lanes::widest! {
     }
 }
 
+/// Wheel phase factors `e^{iω(x_j − x_1)/V}` along `f₀ + i·h`, i = 0, 1, …, by complex
+/// recurrence (one multiplication per wheel per step instead of a sine and a cosine),
+/// reseeded exactly every [`RESEED`] steps so the rounding drift stays below 1e-13. The
+/// leading wheel's factor is 1 exactly (`x_1 − x_1 = 0`) and is never computed.
 struct Phases {
     dx: [f64; 4],
     v: f64,
