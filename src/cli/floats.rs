@@ -258,7 +258,7 @@ pub fn push_exp(out: &mut String, x: f64) {
         out.push_str(&digits[1..]);
     }
     out.push('e');
-    let _ = write!(out, "{}", d.exp);
+    push_integer(out, i64::from(d.exp));
 }
 
 #[cfg(test)]

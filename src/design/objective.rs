@@ -1397,11 +1397,7 @@ impl Scan<'_> {
         phases.resize(6 * nf, 0.0);
         let mut ph = Phases::new(self.dx(), v, freqs[0], self.ev.env.df_hz);
         for k in 0..nf {
-            let p = ph.next_phases();
-            for j in 0..3 {
-                phases[2 * j * nf + k] = p[j + 1].re;
-                phases[(2 * j + 1) * nf + k] = p[j + 1].im;
-            }
+            put_phases(phases, nf, k, &ph.next_phases());
         }
         for (l, o) in out.iter_mut().enumerate() {
             o.resize(nf, 0.0);
@@ -1762,6 +1758,16 @@ fn rows_by_part(t: &[[C64; 4]], nl: usize) -> Vec<f64> {
     parts
 }
 
+/// The phase factors `p` of wheels 2–4 at grid frequency `k` into `phases` by part
+/// ([`ScanScratch::phases`]: `c·nf + k`, `c` = re, im of wheel 2, then wheel 3, wheel 4).
+#[inline]
+fn put_phases(phases: &mut [f64], nf: usize, k: usize, p: &[C64; 4]) {
+    for j in 0..3 {
+        phases[2 * j * nf + k] = p[j + 1].re;
+        phases[(2 * j + 1) * nf + k] = p[j + 1].im;
+    }
+}
+
 crate::physics::lanes::widest! {
     /// The weighted PSD of one load on the grid, `out[k] = |t_0 + t_1·p_1 + t_2·p_2 +
     /// t_3·p_3|²·input[k]`, from `t` and the phases by part ([`rows_by_part`],
@@ -1994,7 +2000,7 @@ pub fn third_octave_bands(lo: f64, hi: f64) -> Vec<(f64, f64)> {
 
 #[cfg(test)]
 mod tests {
-    use super::{grid_curve, rows_by_part};
+    use super::{grid_curve, put_phases, rows_by_part};
     use crate::C64;
 
     /// The grid curves by part give the bits of the loop over `[C64; 4]` rows that they
@@ -2016,10 +2022,7 @@ mod tests {
         let parts = rows_by_part(&t, nl);
         let mut phases = vec![0.0; 6 * nf];
         for (k, pk) in p.iter().enumerate() {
-            for j in 0..3 {
-                phases[2 * j * nf + k] = pk[j + 1].re;
-                phases[(2 * j + 1) * nf + k] = pk[j + 1].im;
-            }
+            put_phases(&mut phases, nf, k, pk);
         }
         for l in 0..nl {
             let mut out = vec![f64::NAN; nf];

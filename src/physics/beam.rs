@@ -1003,13 +1003,8 @@ mod tests {
 
     #[test]
     fn shared_real_functions_give_the_bits_of_num_complex() {
-        let mut state = 0x2545_f491_4f6c_dd1d_u64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::physics::track::SplitMix64::new(0x2545_f491_4f6c_dd1d);
+        let mut next = || rng.uniform();
         let bits = |z: C64| (z.re.to_bits(), z.im.to_bits());
         for k in 0..20_000 {
             let scale = [1e-3, 1.0, 30.0, 700.0][k % 4];
