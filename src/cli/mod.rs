@@ -655,9 +655,13 @@ fn receptance(a: &ReceptanceArgs) -> Result<Vec<Vec<u8>>, CliError> {
             }
             let plan = ModalPlan::new(&track, modes, &[a.at, from])?;
             par_csv(a.common.threads, &freqs, 64, row, |chunk| {
+                let mut ws = plan.workspace();
                 chunk
                     .iter()
-                    .map(|&f| Ok(plan.receptances(2.0 * std::f64::consts::PI * f)?[(0, 1)]))
+                    .map(|&f| {
+                        let omega = 2.0 * std::f64::consts::PI * f;
+                        Ok(plan.receptances_with(&mut ws, omega)?[(0, 1)])
+                    })
                     .collect()
             })?
         }

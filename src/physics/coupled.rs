@@ -10,7 +10,7 @@
 use crate::error::{Error, InvalidInput, Result};
 use crate::physics::contact::contact_stiffness;
 use crate::physics::lanes::{widest, Cx, CL, W};
-use crate::physics::modal::ModalPlan;
+use crate::physics::modal::{ModalPlan, ModalWorkspace};
 use crate::physics::model::{LoadCase, Model};
 use crate::physics::track::{lane_groups, Factored, FactoredLanes, Track, TrackPlan};
 use crate::physics::vehicle::{Mat4, VehicleModel};
@@ -296,6 +296,7 @@ impl Coupled {
             points: (0..np).collect(),
             fallbacks: 0,
             lanes: FactoredLanes::empty(&self.plan),
+            modal: self.modal.as_ref().map(ModalPlan::workspace),
         }
     }
 
@@ -316,7 +317,10 @@ impl Coupled {
         omega: f64,
     ) -> Result<TrackReceptances> {
         if let Some(mp) = &self.modal {
-            let r = mp.receptances(omega)?;
+            let r = match ws.modal.as_mut() {
+                Some(mw) => mp.receptances_with(mw, omega)?,
+                None => mp.receptances(omega)?,
+            };
             let ar = std::array::from_fn(|i| std::array::from_fn(|j| r[(i, j)]));
             let ao = (0..self.obs_x.len())
                 .map(|o| std::array::from_fn(|j| r[(4 + o, j)]))
@@ -527,6 +531,8 @@ pub struct Workspace<'p> {
     points: Vec<usize>,
     /// Factorisations that fell back to the dense pivoting solver (a negligible block pivot).
     fallbacks: usize,
+    /// The modal method's buffers ([`TrackMethod::Modal`]), reused across frequencies.
+    modal: Option<ModalWorkspace>,
 }
 
 impl Workspace<'_> {

@@ -5,10 +5,14 @@
 //! The supports add `Σ_i k_s(ω)·φ(x_i)φ(x_i)ᵀ`, so the modal dynamic stiffness
 //! `D(ω) = diag(L/2·(EI(nπ/L)⁴ − mω²)) + S·diag(k_s)·Sᵀ` is dense (M×M); it is solved with
 //! faer's partial-pivoting LU. The receptance is `α(x, x′) = φ(x)ᵀ D⁻¹ φ(x′)`.
+//! All sleepers share `k_s(ω)` up to their support scales, so the plan forms the real coupling
+//! `G = S·diag(scale)·Sᵀ` once and a frequency costs `D = Λ + k_s·G` (M²) and the LU (M³/3),
+//! in buffers reused across frequencies ([`ModalWorkspace`]).
 //! Truncation error falls roughly as `M⁻³` (the point-load tail `Σ_{n>M} 1/n⁴`).
 
-use faer::linalg::solvers::Solve;
-use faer::Mat;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::lu::partial_pivoting::{factor, solve};
+use faer::{Mat, Par};
 
 use crate::error::{Error, InvalidInput, Result};
 use crate::physics::track::Track;
@@ -19,15 +23,19 @@ use crate::C64;
 pub struct ModalPlan {
     track: Track,
     modes: usize,
-    /// Mode shapes at the sleepers, M × N.
-    at_sleepers: Mat<f64>,
-    /// Mode shapes at the points, M × P.
-    at_points: Mat<f64>,
+    /// The supports' coupling of the modes per unit support stiffness,
+    /// `G = S·diag(scale)·Sᵀ` (M × M, real, symmetric; `S` the mode shapes at the sleepers,
+    /// `scale` the sleepers' support scales): `D(ω) = Λ(ω) + k_s(ω)·G`. Frequency-independent,
+    /// so it is formed once here instead of an M × N × M complex product per frequency.
+    coupling: Mat<f64>,
+    /// Mode shapes at the points, M × P, as complex numbers (the solve's right-hand sides).
+    at_points: Mat<C64>,
 }
 
-/// Most sine modes a [`ModalPlan`] takes: its system is a dense `modes × modes` complex
-/// matrix per frequency, 16·modes² bytes (4000 modes: 256 MB, and an LU of ~4e10 flops, tens
-/// of seconds per frequency on this machine); checked before anything is allocated.
+/// Most sine modes a [`ModalPlan`] takes: it keeps the real `modes × modes` support coupling
+/// (8·modes² bytes) and each workspace a complex one for the system (16·modes² bytes; 4000
+/// modes: 384 MB for a plan and one workspace, and an LU of ~4e10 flops, tens of seconds per
+/// frequency on this machine); checked before anything is allocated.
 pub const MAX_MODES: usize = 4000;
 
 impl ModalPlan {
@@ -42,7 +50,7 @@ impl ModalPlan {
                 format!(
                     "must be at most {MAX_MODES} (the modal system is a dense modes × modes \
                      complex matrix: {modes} modes would need {:.1} GB)",
-                    16.0 * (modes as f64).powi(2) / 1e9
+                    24.0 * (modes as f64).powi(2) / 1e9
                 ),
                 modes,
             )
@@ -68,14 +76,20 @@ impl ModalPlan {
         let l = track.length_m;
         crate::physics::track::check_points(points, l)?;
         let shape = |n: usize, x: f64| ((n + 1) as f64 * std::f64::consts::PI * x / l).sin();
-        let at_sleepers = Mat::from_fn(modes, track.sleepers.len(), |n, i| {
-            shape(n, track.sleepers[i])
+        let nsl = track.sleepers.len();
+        let at_sleepers = Mat::<f64>::from_fn(modes, nsl, |n, i| shape(n, track.sleepers[i]));
+        let scaled = Mat::<f64>::from_fn(modes, nsl, |n, i| {
+            let scale = track.support_scale.as_ref().map_or(1.0, |v| v[i]);
+            at_sleepers[(n, i)] * scale
         });
-        let at_points = Mat::from_fn(modes, points.len(), |n, p| shape(n, points[p]));
+        let coupling = &scaled * at_sleepers.transpose();
+        let at_points = Mat::from_fn(modes, points.len(), |n, p| {
+            C64::new(shape(n, points[p]), 0.0)
+        });
         Ok(Self {
             track: track.clone(),
             modes,
-            at_sleepers,
+            coupling,
             at_points,
         })
     }
@@ -84,32 +98,66 @@ impl ModalPlan {
         self.modes
     }
 
+    /// Buffers for [`ModalPlan::receptances_with`], sized for this plan: reusing them across
+    /// frequencies keeps the per-frequency work to the assembly, the LU and the solve (the
+    /// M × M matrices are too large for the allocator to keep between frequencies: allocated
+    /// afresh, their pages were faulted in again at every frequency).
+    pub fn workspace(&self) -> ModalWorkspace {
+        let (m, p) = (self.modes, self.at_points.ncols());
+        let par = faer::get_global_parallelism();
+        let scratch = factor::lu_in_place_scratch::<usize, C64>(m, m, par, Default::default())
+            .or(solve::solve_in_place_scratch::<usize, C64>(m, p, par));
+        ModalWorkspace {
+            d: Mat::zeros(m, m),
+            x: Mat::zeros(m, p),
+            fwd: vec![0; m],
+            bwd: vec![0; m],
+            mem: MemBuffer::new(scratch),
+            par,
+        }
+    }
+
     /// Receptance matrix among the planned points at `omega` rad/s: `out[(a, b)] = α(x_a, x_b)`.
     pub fn receptances(&self, omega: f64) -> Result<Mat<C64>> {
+        self.receptances_with(&mut self.workspace(), omega)
+    }
+
+    /// [`ModalPlan::receptances`] in the buffers of `ws` (from [`ModalPlan::workspace`] of
+    /// this plan): one M × M assembly `Λ(ω) + k_s(ω)·G`, faer's partial-pivoting LU in
+    /// place and its solve (the same routines, order and parallelism as
+    /// `partial_piv_lu().solve()`, without its copies).
+    pub fn receptances_with(&self, ws: &mut ModalWorkspace, omega: f64) -> Result<Mat<C64>> {
         let t = &self.track;
         let l = t.length_m;
         let ei = t.rail.complex_bending_stiffness();
         let m = t.rail.mass_per_length_kg_per_m;
         let ks = t.support.dynamic_stiffness(omega);
-        let nsl = t.sleepers.len();
-        // S·diag(k_s) (M × N), then D = Λ + (S k) Sᵀ.
-        let sk = Mat::<C64>::from_fn(self.modes, nsl, |n, i| {
-            let scale = t.support_scale.as_ref().map_or(1.0, |v| v[i]);
-            ks * (self.at_sleepers[(n, i)] * scale)
-        });
-        let s_c = Mat::<C64>::from_fn(self.modes, nsl, |n, i| {
-            C64::new(self.at_sleepers[(n, i)], 0.0)
-        });
-        let mut d = &sk * s_c.transpose();
+        // D = Λ + k_s·G
+        let d = &mut ws.d;
+        for c in 0..self.modes {
+            for r in 0..self.modes {
+                d[(r, c)] = ks * self.coupling[(r, c)];
+            }
+        }
         for n in 0..self.modes {
             let kn = (n + 1) as f64 * std::f64::consts::PI / l;
             d[(n, n)] += (ei * kn.powi(4) - C64::new(m * omega * omega, 0.0)) * (l / 2.0);
         }
-        let p = Mat::<C64>::from_fn(self.modes, self.at_points.ncols(), |n, j| {
-            C64::new(self.at_points[(n, j)], 0.0)
-        });
-        let x = d.partial_piv_lu().solve(&p);
-        let out = p.transpose() * &x;
+        let stack = MemStack::new(&mut ws.mem);
+        let (_, perm) = factor::lu_in_place(
+            d.as_mut(),
+            &mut ws.fwd,
+            &mut ws.bwd,
+            ws.par,
+            stack,
+            Default::default(),
+        );
+        let p = &self.at_points;
+        let x = &mut ws.x;
+        x.copy_from(p);
+        // L (unit lower) and U share the factorised matrix: each solve reads its own triangle
+        solve::solve_in_place(d.as_ref(), d.as_ref(), perm, x.as_mut(), ws.par, stack);
+        let out = p.transpose() * &*x;
         if (0..out.nrows()).any(|i| (0..out.ncols()).any(|j| !out[(i, j)].is_finite())) {
             return Err(Error::Numerical {
                 what: "modal track solve",
@@ -118,5 +166,100 @@ impl ModalPlan {
             });
         }
         Ok(out)
+    }
+}
+
+/// Buffers of a [`ModalPlan`]'s per-frequency solve ([`ModalPlan::workspace`]).
+pub struct ModalWorkspace {
+    /// `D(ω)`, factorised in place.
+    d: Mat<C64>,
+    /// The right-hand sides, then the solution.
+    x: Mat<C64>,
+    /// The row permutation and its inverse.
+    fwd: Vec<usize>,
+    bwd: Vec<usize>,
+    /// Scratch of the LU and the solve.
+    mem: MemBuffer,
+    /// faer's parallelism, as `partial_piv_lu` takes it.
+    par: Par,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::model::{Layout, Model};
+    use faer::linalg::solvers::Solve;
+
+    /// The per-frequency system as it was formed before the plan kept `G`: `S·diag(k_s·scale)`
+    /// times `Sᵀ` as a complex product, plus `Λ`, solved by `partial_piv_lu().solve()`.
+    fn reference(track: &Track, modes: usize, points: &[f64], omega: f64) -> Mat<C64> {
+        let l = track.length_m;
+        let shape = |n: usize, x: f64| ((n + 1) as f64 * std::f64::consts::PI * x / l).sin();
+        let ks = track.support.dynamic_stiffness(omega);
+        let nsl = track.sleepers.len();
+        let sk = Mat::<C64>::from_fn(modes, nsl, |n, i| {
+            let scale = track.support_scale.as_ref().map_or(1.0, |v| v[i]);
+            ks * (shape(n, track.sleepers[i]) * scale)
+        });
+        let s_c = Mat::<C64>::from_fn(modes, nsl, |n, i| {
+            C64::new(shape(n, track.sleepers[i]), 0.0)
+        });
+        let mut d = &sk * s_c.transpose();
+        let ei = track.rail.complex_bending_stiffness();
+        let m = track.rail.mass_per_length_kg_per_m;
+        for n in 0..modes {
+            let kn = (n + 1) as f64 * std::f64::consts::PI / l;
+            d[(n, n)] += (ei * kn.powi(4) - C64::new(m * omega * omega, 0.0)) * (l / 2.0);
+        }
+        let p = Mat::<C64>::from_fn(modes, points.len(), |n, j| {
+            C64::new(shape(n, points[j]), 0.0)
+        });
+        let x = d.partial_piv_lu().solve(&p);
+        p.transpose() * &x
+    }
+
+    /// The plan's coupling `G` and the in-place LU in a reused workspace give the former
+    /// per-frequency solve to round-off (uniform and scaled supports, frequencies through the
+    /// pinned–pinned band, the workspace reused across all of them), and `receptances` (a
+    /// fresh workspace) the same bits as `receptances_with`.
+    #[test]
+    fn reused_workspace_matches_the_dense_product_and_faer_lu() {
+        let model = Model {
+            layout: Layout::new(50.0, 40),
+            ..Model::default()
+        };
+        let mut track = Track::from_model(&model);
+        let points = [25.0, 24.1, 10.37];
+        for scaled in [false, true] {
+            if scaled {
+                let n = track.sleepers.len();
+                track.support_scale = Some(
+                    (0..n)
+                        .map(|i| 0.7 + 0.6 * ((i * 37 % 11) as f64) / 10.0)
+                        .collect(),
+                );
+            }
+            let modes = 80;
+            let plan = ModalPlan::new(&track, modes, &points).unwrap();
+            let mut ws = plan.workspace();
+            for f in [50.0, 333.3, 1000.0, 1487.0, 2000.0] {
+                let omega = 2.0 * std::f64::consts::PI * f;
+                let r = plan.receptances_with(&mut ws, omega).unwrap();
+                let fresh = plan.receptances(omega).unwrap();
+                let old = reference(&track, modes, &points, omega);
+                let scale = (0..3).map(|i| old[(i, i)].norm()).fold(0.0, f64::max);
+                for i in 0..3 {
+                    for j in 0..3 {
+                        assert_eq!(r[(i, j)].re.to_bits(), fresh[(i, j)].re.to_bits());
+                        assert_eq!(r[(i, j)].im.to_bits(), fresh[(i, j)].im.to_bits());
+                        let err = (r[(i, j)] - old[(i, j)]).norm() / scale;
+                        assert!(
+                            err < 1e-12,
+                            "f {f} Hz, scaled {scaled}, ({i}, {j}): {err:e}"
+                        );
+                    }
+                }
+            }
+        }
     }
 }
