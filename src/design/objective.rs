@@ -969,6 +969,7 @@ impl Evaluator {
                 let exact = SingleExact {
                     ws: RefCell::new(single.workspace()),
                     coupled: &single,
+                    cache: TrackCache::default(),
                 };
                 let out = self.evaluate_position(model, &exact, mc.wheel_x[p], offsets[p], tp)?;
                 dense_fallbacks += exact.ws.borrow().dense_fallbacks();
@@ -978,6 +979,7 @@ impl Evaluator {
                     mc: &mc,
                     pos: p,
                     ws: &ws,
+                    cache: TrackCache::default(),
                 };
                 self.evaluate_position(model, &exact, mc.wheel_x[p], offsets[p], tp)?
             };
@@ -1216,17 +1218,85 @@ trait ExactSolve {
     fn transfer(&self, omega: f64, load: usize) -> Result<[C64; 4]>;
 }
 
+/// The track receptances `(α_R, α_o)` of one car position at one frequency: among its wheels,
+/// and from its observation point to each wheel.
+type PositionTrack = ([[C64; 4]; 4], [C64; 4]);
+
+/// Frequencies a [`TrackCache`] holds.
+const TRACK_CACHE: usize = 128;
+
+/// The track receptances of one car position at the refinements' last [`TRACK_CACHE`]
+/// frequencies, by the bits of ω (first in, first out), each with whether its factorisation
+/// fell back to the dense solver.
+///
+/// The refinements solve the same frequency again for another load: the sub-grid and so its
+/// maxima, and Brent's first golden-section point in each bracket, depend on the speed, not on
+/// the load. In the paper study about a quarter of their exact solves repeat a frequency
+/// within the last 128 (measured: 624 of 2409 for N = 80–85). The track part of the solve
+/// does not depend on the load, so a repeat reuses it: the same computation of the same ω,
+/// hence the same bits. A reused factorisation that fell back is counted again, so
+/// `dense_fallbacks` reads as if it had been repeated.
+#[derive(Default)]
+struct TrackCache {
+    /// The bits of each held ω (scanned apart from the values: 1 KB for 128).
+    keys: RefCell<Vec<u64>>,
+    values: RefCell<Vec<(PositionTrack, bool)>>,
+    /// The entry the next new frequency replaces, once the cache is full.
+    next: std::cell::Cell<usize>,
+}
+
+impl TrackCache {
+    /// The cached `(track receptances, fell back)` at `omega`, if any.
+    fn get(&self, omega: f64) -> Option<(PositionTrack, bool)> {
+        let key = omega.to_bits();
+        let i = self.keys.borrow().iter().position(|&k| k == key)?;
+        Some(self.values.borrow()[i])
+    }
+
+    fn put(&self, omega: f64, rec: PositionTrack, fell: bool) {
+        let (mut keys, mut values) = (self.keys.borrow_mut(), self.values.borrow_mut());
+        if keys.len() < TRACK_CACHE {
+            keys.push(omega.to_bits());
+            values.push((rec, fell));
+        } else {
+            let i = self.next.get();
+            keys[i] = omega.to_bits();
+            values[i] = (rec, fell);
+            self.next.set((i + 1) % TRACK_CACHE);
+        }
+    }
+}
+
 /// Position `pos` of the one plan of every position: refactors that plan.
 struct MultiExact<'m, 'w> {
     mc: &'m MultiCoupled,
     pos: usize,
     ws: &'w RefCell<MultiWorkspace<'m>>,
+    cache: TrackCache,
 }
 
 impl ExactSolve for MultiExact<'_, '_> {
+    /// [`MultiCoupled::transfer_one`], its track part through the cache.
     fn transfer(&self, omega: f64, load: usize) -> Result<[C64; 4]> {
         let mut ws = self.ws.borrow_mut();
-        self.mc.transfer_one(&mut ws, omega, self.pos, load)
+        let (ar, ao) = match self.cache.get(omega) {
+            Some((rec, fell)) => {
+                if fell {
+                    ws.count_dense_fallback();
+                }
+                rec
+            }
+            None => {
+                let before = ws.dense_fallbacks();
+                self.mc.factor(&mut ws, omega)?;
+                let rec = self.mc.position_receptances(&mut ws, self.pos)?;
+                self.cache.put(omega, rec, ws.dense_fallbacks() > before);
+                rec
+            }
+        };
+        let l = &self.mc.loads[load];
+        let aw = l.wheelset_receptance(omega)?;
+        l.transfer(&ar, &ao, &aw, omega)
     }
 }
 
@@ -1234,12 +1304,31 @@ impl ExactSolve for MultiExact<'_, '_> {
 struct SingleExact<'c> {
     coupled: &'c Coupled,
     ws: RefCell<Workspace<'c>>,
+    cache: TrackCache,
 }
 
 impl ExactSolve for SingleExact<'_> {
+    /// [`Coupled::transfer_one`] (observation point 0), its track part through the cache.
     fn transfer(&self, omega: f64, load: usize) -> Result<[C64; 4]> {
         let mut ws = self.ws.borrow_mut();
-        self.coupled.transfer_one(&mut ws, omega, load, 0)
+        let (ar, ao) = match self.cache.get(omega) {
+            Some((rec, fell)) => {
+                if fell {
+                    ws.count_dense_fallback();
+                }
+                rec
+            }
+            None => {
+                let before = ws.dense_fallbacks();
+                let (ar, ao) = self.coupled.track_receptances(&mut ws, omega)?;
+                let rec = (ar, ao[0]);
+                self.cache.put(omega, rec, ws.dense_fallbacks() > before);
+                rec
+            }
+        };
+        let l = &self.coupled.loads[load];
+        let aw = l.wheelset_receptance(omega)?;
+        l.transfer(&ar, &ao, &aw, omega)
     }
 }
 
@@ -2002,6 +2091,7 @@ pub fn third_octave_bands(lo: f64, hi: f64) -> Vec<(f64, f64)> {
 mod tests {
     use super::{grid_curve, put_phases, rows_by_part};
     use crate::C64;
+    use std::f64::consts::PI;
 
     /// The grid curves by part give the bits of the loop over `[C64; 4]` rows that they
     /// replaced (`num-complex`'s products and sums in its order), for every load of a
@@ -2040,5 +2130,71 @@ mod tests {
                 assert_eq!(out[k].to_bits(), want.to_bits(), "load {l}, frequency {k}");
             }
         }
+    }
+
+    /// The refinements' exact solves through the track cache give the bits of a fresh
+    /// solve at every frequency and load, for both kinds of plan, with repeats near and far
+    /// (past the cache's size, so entries are replaced), and a repeated frequency is served
+    /// from the cache.
+    #[test]
+    fn cached_track_solves_give_the_bits_of_fresh_ones() {
+        use super::{ExactSolve, MultiExact, SingleExact, TrackCache, TRACK_CACHE};
+        use crate::physics::coupled::{Coupled, MultiCoupled};
+        use crate::physics::model::{Layout, Model};
+        use crate::physics::track::Track;
+        use std::cell::RefCell;
+        let model = Model {
+            layout: Layout::new(50.0, 84),
+            ..Model::default()
+        };
+        let track = Track::from_model(&model);
+        let loads = model.loads.0.clone();
+        let (xv, xo) = (model.vehicle_x() + 0.13, model.observation_x() + 0.13);
+        let mc = MultiCoupled::with_track(&track, &model, &[xv], &[xo], &loads).unwrap();
+        let single = Coupled::with_track(&track, &model, xv, &[xo], &loads).unwrap();
+        let ws = RefCell::new(mc.workspace());
+        let multi = MultiExact {
+            mc: &mc,
+            pos: 0,
+            ws: &ws,
+            cache: TrackCache::default(),
+        };
+        let alone = SingleExact {
+            ws: RefCell::new(single.workspace()),
+            coupled: &single,
+            cache: TrackCache::default(),
+        };
+        // 200 distinct frequencies, each asked for again 3 and 150 asks later
+        let distinct: Vec<f64> = (0..200)
+            .map(|i| 2.0 * PI * (500.0 + 7.3 * i as f64))
+            .collect();
+        let mut asks = Vec::new();
+        for i in 0..distinct.len() + 150 {
+            for back in [0, 3, 150] {
+                if let Some(&w) = i.checked_sub(back).and_then(|j| distinct.get(j)) {
+                    asks.push((w, (i + back) % loads.len()));
+                }
+            }
+        }
+        let mut fresh_ws = mc.workspace();
+        let mut fresh_single = single.workspace();
+        for &(omega, l) in &asks {
+            let want = mc.transfer_one(&mut fresh_ws, omega, 0, l).unwrap();
+            let want_single = single.transfer_one(&mut fresh_single, omega, l, 0).unwrap();
+            let got = multi.transfer(omega, l).unwrap();
+            let got_single = alone.transfer(omega, l).unwrap();
+            for j in 0..4 {
+                for (g, w) in [(got[j], want[j]), (got_single[j], want_single[j])] {
+                    assert_eq!(g.re.to_bits(), w.re.to_bits(), "ω {omega}, load {l}");
+                    assert_eq!(g.im.to_bits(), w.im.to_bits(), "ω {omega}, load {l}");
+                }
+            }
+        }
+        // the last frequency is held; the first was replaced long ago
+        let last = distinct[distinct.len() - 1];
+        assert!(multi.cache.get(last).is_some() && alone.cache.get(last).is_some());
+        assert!(multi.cache.get(distinct[0]).is_none());
+        assert_eq!(multi.cache.keys.borrow().len(), TRACK_CACHE);
+        assert_eq!(ws.borrow().dense_fallbacks(), fresh_ws.dense_fallbacks());
     }
 }

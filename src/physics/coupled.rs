@@ -549,6 +549,12 @@ impl Workspace<'_> {
     pub fn used_dense_fallback(&self) -> bool {
         self.fact.used_dense_fallback()
     }
+
+    /// Count one more fallback: a factorisation that fell back, reused instead of repeated
+    /// (the refinements' cache of track receptances keeps the count as if it were repeated).
+    pub(crate) fn count_dense_fallback(&mut self) {
+        self.fallbacks += 1;
+    }
 }
 
 /// The coupled vehicle–track system for several car positions on one track, each with its own
@@ -768,5 +774,11 @@ impl MultiWorkspace<'_> {
     /// How many factorisations of this workspace fell back to the dense pivoting solver.
     pub fn dense_fallbacks(&self) -> usize {
         self.fallbacks
+    }
+
+    /// Count one more fallback: a factorisation that fell back, reused instead of repeated
+    /// (the refinements' cache of track receptances keeps the count as if it were repeated).
+    pub(crate) fn count_dense_fallback(&mut self) {
+        self.fallbacks += 1;
     }
 }
