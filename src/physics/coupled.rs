@@ -17,7 +17,7 @@ use crate::physics::vehicle::{Mat4, VehicleModel};
 use crate::C64;
 
 pub use crate::physics::small::solve_small;
-use crate::physics::small::solve_small_lanes;
+use crate::physics::small::solve_small_lanes_in_place;
 
 const Z: C64 = C64 { re: 0.0, im: 0.0 };
 
@@ -76,9 +76,17 @@ widest! {
         a_w: &[[CL; 4]; 4],
         k_h: f64,
     ) -> ([CL; 4], [bool; W]) {
-        let a = coupled_matrix(alpha_r, a_w, k_h);
-        let at: [[CL; 4]; 4] = std::array::from_fn(|i| std::array::from_fn(|j| a[j][i]));
-        solve_small_lanes(at, alpha_o.map(|v| -v))
+        // `coupled_matrix` written transposed in place: the same sums, no copy
+        let mut at = [[CL::ZERO; 4]; 4];
+        let mut b = [CL::ZERO; 4];
+        for i in 0..4 {
+            for j in 0..4 {
+                at[j][i] = alpha_r[i][j] + a_w[i][j];
+            }
+            at[i][i] += CL::from_lanes(|_| C64::new(1.0 / k_h, 0.0));
+            b[i] = -alpha_o[i];
+        }
+        solve_small_lanes_in_place(&mut at, &mut b)
     }
 }
 

@@ -73,10 +73,20 @@ pub fn solve_small<const N: usize>(a: [[C64; N]; N], b: [C64; N]) -> Option<[C64
 /// lane), so each lane gives the bits of [`solve_small`]; `ok[i]` is false where
 /// [`solve_small`] gives `None` (that lane's `x` is then meaningless).
 #[inline(always)]
-#[allow(clippy::needless_range_loop)]
 pub fn solve_small_lanes<const N: usize>(
     mut a: [[CL; N]; N],
     mut b: [CL; N],
+) -> ([CL; N], [bool; W]) {
+    solve_small_lanes_in_place(&mut a, &mut b)
+}
+
+/// [`solve_small_lanes`] in place: `a` and `b` are overwritten by the elimination (the
+/// caller's arrays are used as they are, without a copy of 2 KB per solve).
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+pub fn solve_small_lanes_in_place<const N: usize>(
+    a: &mut [[CL; N]; N],
+    b: &mut [CL; N],
 ) -> ([CL; N], [bool; W]) {
     let mag = |z: &CL, i: usize| z.re[i].abs() + z.im[i].abs();
     let mut ok = [true; W];
