@@ -1253,6 +1253,27 @@ impl TrackCache {
         Some(self.values.borrow()[i])
     }
 
+    /// The track receptances at `omega`: the cached ones (counting that solve's dense
+    /// fallback again in `ws`, if it fell back), else `solve(ws)`'s, kept with whether it
+    /// fell back.
+    fn through<F: Fallbacks>(
+        &self,
+        ws: &mut F,
+        omega: f64,
+        solve: impl FnOnce(&mut F) -> Result<PositionTrack>,
+    ) -> Result<PositionTrack> {
+        if let Some((rec, fell)) = self.get(omega) {
+            if fell {
+                ws.count_dense_fallback();
+            }
+            return Ok(rec);
+        }
+        let before = ws.dense_fallbacks();
+        let rec = solve(ws)?;
+        self.put(omega, rec, ws.dense_fallbacks() > before);
+        Ok(rec)
+    }
+
     fn put(&self, omega: f64, rec: PositionTrack, fell: bool) {
         let (mut keys, mut values) = (self.keys.borrow_mut(), self.values.borrow_mut());
         if keys.len() < TRACK_CACHE {
@@ -1267,6 +1288,30 @@ impl TrackCache {
     }
 }
 
+/// The dense-fallback count of a solver workspace ([`TrackCache::through`]).
+trait Fallbacks {
+    fn dense_fallbacks(&self) -> usize;
+    fn count_dense_fallback(&mut self);
+}
+
+impl Fallbacks for MultiWorkspace<'_> {
+    fn dense_fallbacks(&self) -> usize {
+        MultiWorkspace::dense_fallbacks(self)
+    }
+    fn count_dense_fallback(&mut self) {
+        MultiWorkspace::count_dense_fallback(self)
+    }
+}
+
+impl Fallbacks for Workspace<'_> {
+    fn dense_fallbacks(&self) -> usize {
+        Workspace::dense_fallbacks(self)
+    }
+    fn count_dense_fallback(&mut self) {
+        Workspace::count_dense_fallback(self)
+    }
+}
+
 /// Position `pos` of the one plan of every position: refactors that plan.
 struct MultiExact<'m, 'w> {
     mc: &'m MultiCoupled,
@@ -1278,22 +1323,11 @@ struct MultiExact<'m, 'w> {
 impl ExactSolve for MultiExact<'_, '_> {
     /// [`MultiCoupled::transfer_one`], its track part through the cache.
     fn transfer(&self, omega: f64, load: usize) -> Result<[C64; 4]> {
-        let mut ws = self.ws.borrow_mut();
-        let (ar, ao) = match self.cache.get(omega) {
-            Some((rec, fell)) => {
-                if fell {
-                    ws.count_dense_fallback();
-                }
-                rec
-            }
-            None => {
-                let before = ws.dense_fallbacks();
-                self.mc.factor(&mut ws, omega)?;
-                let rec = self.mc.position_receptances(&mut ws, self.pos)?;
-                self.cache.put(omega, rec, ws.dense_fallbacks() > before);
-                rec
-            }
-        };
+        let ws = &mut *self.ws.borrow_mut();
+        let (ar, ao) = self.cache.through(ws, omega, |ws| {
+            self.mc.factor(ws, omega)?;
+            self.mc.position_receptances(ws, self.pos)
+        })?;
         let l = &self.mc.loads[load];
         let aw = l.wheelset_receptance(omega)?;
         l.transfer(&ar, &ao, &aw, omega)
@@ -1310,22 +1344,11 @@ struct SingleExact<'c> {
 impl ExactSolve for SingleExact<'_> {
     /// [`Coupled::transfer_one`] (observation point 0), its track part through the cache.
     fn transfer(&self, omega: f64, load: usize) -> Result<[C64; 4]> {
-        let mut ws = self.ws.borrow_mut();
-        let (ar, ao) = match self.cache.get(omega) {
-            Some((rec, fell)) => {
-                if fell {
-                    ws.count_dense_fallback();
-                }
-                rec
-            }
-            None => {
-                let before = ws.dense_fallbacks();
-                let (ar, ao) = self.coupled.track_receptances(&mut ws, omega)?;
-                let rec = (ar, ao[0]);
-                self.cache.put(omega, rec, ws.dense_fallbacks() > before);
-                rec
-            }
-        };
+        let ws = &mut *self.ws.borrow_mut();
+        let (ar, ao) = self.cache.through(ws, omega, |ws| {
+            let (ar, ao) = self.coupled.track_receptances(ws, omega)?;
+            Ok((ar, ao[0]))
+        })?;
         let l = &self.coupled.loads[load];
         let aw = l.wheelset_receptance(omega)?;
         l.transfer(&ar, &ao, &aw, omega)
