@@ -127,6 +127,10 @@ impl ModalPlan {
     /// place and its solve (the same routines, order and parallelism as
     /// `partial_piv_lu().solve()`, without its copies).
     pub fn receptances_with(&self, ws: &mut ModalWorkspace, omega: f64) -> Result<Mat<C64>> {
+        if ws.d.nrows() != self.modes || ws.x.ncols() != self.at_points.ncols() {
+            // another plan's buffers: this plan's instead of a size assertion in faer
+            *ws = self.workspace();
+        }
         let t = &self.track;
         let l = t.length_m;
         let ei = t.rail.complex_bending_stiffness();
@@ -241,7 +245,8 @@ mod tests {
             }
             let modes = 80;
             let plan = ModalPlan::new(&track, modes, &points).unwrap();
-            let mut ws = plan.workspace();
+            // another plan's buffers (fewer modes, one point) are replaced, not a panic
+            let mut ws = ModalPlan::new(&track, 7, &points[..1]).unwrap().workspace();
             for f in [50.0, 333.3, 1000.0, 1487.0, 2000.0] {
                 let omega = 2.0 * std::f64::consts::PI * f;
                 let r = plan.receptances_with(&mut ws, omega).unwrap();
