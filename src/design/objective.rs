@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, InvalidInput, Result};
 use crate::physics::coupled::speed_transfer;
 use crate::physics::coupled::Coupled;
+use crate::physics::coupled::Fallbacks;
 use crate::physics::coupled::MultiCoupled;
 use crate::physics::coupled::MultiWorkspace;
 use crate::physics::coupled::Workspace;
@@ -1285,30 +1286,6 @@ impl TrackCache {
             values[i] = (rec, fell);
             self.next.set((i + 1) % TRACK_CACHE);
         }
-    }
-}
-
-/// The dense-fallback count of a solver workspace ([`TrackCache::through`]).
-trait Fallbacks {
-    fn dense_fallbacks(&self) -> usize;
-    fn count_dense_fallback(&mut self);
-}
-
-impl Fallbacks for MultiWorkspace<'_> {
-    fn dense_fallbacks(&self) -> usize {
-        MultiWorkspace::dense_fallbacks(self)
-    }
-    fn count_dense_fallback(&mut self) {
-        MultiWorkspace::count_dense_fallback(self)
-    }
-}
-
-impl Fallbacks for Workspace<'_> {
-    fn dense_fallbacks(&self) -> usize {
-        Workspace::dense_fallbacks(self)
-    }
-    fn count_dense_fallback(&mut self) {
-        Workspace::count_dense_fallback(self)
     }
 }
 

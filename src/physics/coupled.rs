@@ -42,6 +42,29 @@ fn coupled_matrix<T: Cx, const N: usize>(
     a
 }
 
+/// The system of a transfer row, `Aᵀ·tᵀ = −α_o` ([`transfer_row`]), into `at` and `b`: `Aᵀ`
+/// ([`coupled_matrix`] written transposed where it is built: the same sums, no transposed
+/// copy) and `−α_o`, at one frequency or a lane group. Written into the caller's arrays, which
+/// the solve then works on in place (a lane group's `Aᵀ` is 2 KB: returned by value, it was
+/// copied).
+#[inline(always)]
+fn transfer_system<T: Cx, const N: usize>(
+    alpha_r: &[[T; N]; N],
+    alpha_o: &[T; N],
+    a_w: &[[T; N]; N],
+    k_h: f64,
+    at: &mut [[T; N]; N],
+    b: &mut [T; N],
+) {
+    for i in 0..N {
+        for j in 0..N {
+            at[j][i] = alpha_r[i][j] + a_w[i][j];
+        }
+        at[i][i] += T::from_lanes(|_| C64::new(1.0 / k_h, 0.0));
+        b[i] = -alpha_o[i];
+    }
+}
+
 /// The transfer row `t = −α_o·G`, `G = (α_R + A_W + I/K_H)⁻¹`, for one observation point
 /// (`α_o[j] = α(x_o, x_j)`): rail displacement there per unit irregularity at each wheel,
 /// computed by solving `Aᵀtᵀ = −α_o` with `A = α_R + A_W + I/K_H`.
@@ -51,19 +74,10 @@ pub fn transfer_row<const N: usize>(
     a_w: &[[C64; N]; N],
     k_h: f64,
 ) -> Option<[C64; N]> {
-    let a = coupled_matrix(alpha_r, a_w, k_h);
     // t = −α_oᵀ A⁻¹  ⇔  Aᵀ tᵀ = −α_o; A is complex symmetric (reciprocity) but use Aᵀ anyway.
-    let mut at = [[Z; N]; N];
-    for i in 0..N {
-        for j in 0..N {
-            at[i][j] = a[j][i];
-        }
-    }
-    let mut rhs = *alpha_o;
-    for v in rhs.iter_mut() {
-        *v = -*v;
-    }
-    solve_small(at, rhs)
+    let (mut at, mut b) = ([[Z; N]; N], [Z; N]);
+    transfer_system(alpha_r, alpha_o, a_w, k_h, &mut at, &mut b);
+    solve_small(at, b)
 }
 
 widest! {
@@ -76,16 +90,8 @@ widest! {
         a_w: &[[CL; 4]; 4],
         k_h: f64,
     ) -> ([CL; 4], [bool; W]) {
-        // `coupled_matrix` written transposed in place: the same sums, no copy
-        let mut at = [[CL::ZERO; 4]; 4];
-        let mut b = [CL::ZERO; 4];
-        for i in 0..4 {
-            for j in 0..4 {
-                at[j][i] = alpha_r[i][j] + a_w[i][j];
-            }
-            at[i][i] += CL::from_lanes(|_| C64::new(1.0 / k_h, 0.0));
-            b[i] = -alpha_o[i];
-        }
+        let (mut at, mut b) = ([[CL::ZERO; 4]; 4], [CL::ZERO; 4]);
+        transfer_system(alpha_r, alpha_o, a_w, k_h, &mut at, &mut b);
         solve_small_lanes_in_place(&mut at, &mut b)
     }
 }
@@ -325,10 +331,7 @@ impl Coupled {
         omega: f64,
     ) -> Result<TrackReceptances> {
         if let Some(mp) = &self.modal {
-            let r = match ws.modal.as_mut() {
-                Some(mw) => mp.receptances_with(mw, omega)?,
-                None => mp.receptances(omega)?,
-            };
+            let r = mp.receptances_with(ws.modal.get_or_insert_with(|| mp.workspace()), omega)?;
             let ar = std::array::from_fn(|i| std::array::from_fn(|j| r[(i, j)]));
             let ao = (0..self.obs_x.len())
                 .map(|o| std::array::from_fn(|j| r[(4 + o, j)]))
@@ -557,12 +560,6 @@ impl Workspace<'_> {
     pub fn used_dense_fallback(&self) -> bool {
         self.fact.used_dense_fallback()
     }
-
-    /// Count one more fallback: a factorisation that fell back, reused instead of repeated
-    /// (the refinements' cache of track receptances keeps the count as if it were repeated).
-    pub(crate) fn count_dense_fallback(&mut self) {
-        self.fallbacks += 1;
-    }
 }
 
 /// The coupled vehicle–track system for several car positions on one track, each with its own
@@ -783,10 +780,30 @@ impl MultiWorkspace<'_> {
     pub fn dense_fallbacks(&self) -> usize {
         self.fallbacks
     }
+}
 
-    /// Count one more fallback: a factorisation that fell back, reused instead of repeated
-    /// (the refinements' cache of track receptances keeps the count as if it were repeated).
-    pub(crate) fn count_dense_fallback(&mut self) {
+/// The dense-fallback count of a solver workspace, for a cache of its solves: a reused
+/// factorisation that fell back is counted again (`design::objective::TrackCache`), so the
+/// count reads as if it had been repeated.
+pub(crate) trait Fallbacks {
+    fn dense_fallbacks(&self) -> usize;
+    fn count_dense_fallback(&mut self);
+}
+
+impl Fallbacks for Workspace<'_> {
+    fn dense_fallbacks(&self) -> usize {
+        self.fallbacks
+    }
+    fn count_dense_fallback(&mut self) {
+        self.fallbacks += 1;
+    }
+}
+
+impl Fallbacks for MultiWorkspace<'_> {
+    fn dense_fallbacks(&self) -> usize {
+        self.fallbacks
+    }
+    fn count_dense_fallback(&mut self) {
         self.fallbacks += 1;
     }
 }
