@@ -32,8 +32,12 @@ use serde::{Deserialize, Serialize};
 use crate::design::objective::{Envelope, Statistic};
 use crate::error::{InvalidInput, Result};
 use crate::numerics::lanes::W;
-use crate::physics::coupled::{finite_or_err, speed_transfer, Coupled, MultiCoupled};
+use crate::physics::contact_filter::InputFilter;
+use crate::physics::coupled::{
+    finite_or_err, incoherent_gain, speed_transfer, Coupled, MultiCoupled,
+};
 use crate::physics::model::{LoadCase, Model};
+use crate::physics::spectra::Spectrum;
 use crate::physics::timedomain::{
     Config, ContactLaw, Observation, Plan, Setting, MAX_DURATION_S, MAX_MODES, MAX_REALISATIONS,
 };
@@ -739,10 +743,14 @@ pub fn fd_on_welch_bins(
     let convolve = |mean: &[f64]| welch_expectation(&kernel, mean, first_pos, &centre);
     let sweep = sweep_of(model, plan);
     let track = Track::from_model(model);
+    // the load's contact filter (MODEL.md §10; none by default: the bits of `G_r`), as the
+    // time-domain profiles are filtered
+    let filter = crate::physics::contact::input_filter(model, load.payload_kg);
     let temporal: Vec<f64> = positive
         .iter()
-        .map(|&f| model.irregularity.temporal_psd(f, speed))
+        .map(|&f| filter.temporal_psd(&model.irregularity, f, speed))
         .collect();
+    let wheel = model.wheel_roughness.as_ref().map(|w| (w, &filter));
     // every car position of a set on one track plan, factorised once per frequency
     // (`MultiCoupled`), the frequencies in chunks of whole lane groups over the threads
     let eval = |nodes: Vec<(f64, Option<f64>, f64)>| -> Result<(Vec<f64>, f64)> {
@@ -758,7 +766,7 @@ pub fn fd_on_welch_bins(
         let parts: Vec<Vec<f64>> = positive
             .par_chunks(FD_CHUNK)
             .zip(temporal.par_chunks(FD_CHUNK))
-            .map(|(fs, gr)| fd_chunk(&mc, &kept, speed, fs, gr))
+            .map(|(fs, gr)| fd_chunk(&mc, &kept, speed, (fs, gr), wheel))
             .collect::<Result<_>>()?;
         for (a, v) in acc[first_pos..].iter_mut().zip(parts.into_iter().flatten()) {
             *a = v;
@@ -799,13 +807,14 @@ const FD_CHUNK: usize = 8 * W;
 
 /// The weighted sum over the car positions of `mc` (weights `nodes[p].2`, in position
 /// order) of the rail PSD `|H|²·G_r` at the frequencies `fs` Hz (`gr`: `G_r` there), one
-/// factorisation per lane group for every position.
+/// factorisation per lane group for every position; with a wheel roughness `(S_w, filter)`
+/// (MODEL.md §10) plus `Σ_j|t_j|²·G_w`.
 fn fd_chunk(
     mc: &MultiCoupled,
     nodes: &[(f64, Option<f64>, f64)],
     speed: f64,
-    fs: &[f64],
-    gr: &[f64],
+    (fs, gr): (&[f64], &[f64]),
+    wheel: Option<(&Spectrum, &InputFilter)>,
 ) -> Result<Vec<f64>> {
     let mut ws = mc.workspace();
     let mut out = vec![0.0; fs.len()];
@@ -822,8 +831,11 @@ fn fd_chunk(
             mc.position_transfers_lanes(&mut ws, p, &a_w, &mut rows)?;
             for (i, t) in rows.iter().enumerate() {
                 let h = speed_transfer(t, omegas[i], speed, &mc.wheel_x[p]);
-                let g =
-                    finite_or_err(h.norm_sqr() * gr[k + i], fs[k + i], "rail displacement PSD")?;
+                let mut g = h.norm_sqr() * gr[k + i];
+                if let Some((w, fl)) = wheel {
+                    g += incoherent_gain(t) * fl.temporal_psd(w, fs[k + i], speed);
+                }
+                let g = finite_or_err(g, fs[k + i], "rail displacement PSD")?;
                 out[k + i] += g * node.2;
             }
         }

@@ -161,6 +161,13 @@ pub fn speed_transfer(t: &[C64; 4], omega: f64, speed_m_per_s: f64, wheel_x: &[f
         .sum()
 }
 
+/// `Σ_j |t_j|²`: the rail response per unit PSD of the wheels' own roughness (MODEL.md §10,
+/// [`crate::physics::spectra::wheel`]): each wheel's roughness is its own, uncorrelated with
+/// the others', so the four contributions add in power, without the wheel phases.
+pub fn incoherent_gain(t: &[C64; 4]) -> f64 {
+    t.iter().map(|z| z.norm_sqr()).sum()
+}
+
 /// The vehicle for one load case, with its contact stiffness.
 #[derive(Debug, Clone)]
 pub struct LoadCoupling {
@@ -398,6 +405,7 @@ impl Coupled {
 
     /// Rail displacement PSD `G_u(f) = |H|²·G_r(f)`, m²/Hz, at observation point `obs` for
     /// load `load` (`G_r` filtered by the model's contact filter at that load's patch), speed `speed_m_per_s`, on the frequency grid `freqs_hz`.
+    /// With a wheel roughness `G_w` (MODEL.md §10) `+ Σ_j|t_j|²·G_w(f)`, filtered alike.
     pub fn psd_curve(
         &self,
         model: &Model,
@@ -412,7 +420,10 @@ impl Coupled {
         let input = crate::physics::contact::input_filter(model, self.loads[load].payload_kg);
         self.for_each_transfers(&mut ws, freqs_hz, |f, omega, t| {
             let h = speed_transfer(&t[load][obs], omega, speed_m_per_s, &self.wheel_x);
-            let g = h.norm_sqr() * input.temporal_psd(&model.irregularity, f, speed_m_per_s);
+            let mut g = h.norm_sqr() * input.temporal_psd(&model.irregularity, f, speed_m_per_s);
+            if let Some(w) = &model.wheel_roughness {
+                g += incoherent_gain(&t[load][obs]) * input.temporal_psd(w, f, speed_m_per_s);
+            }
             out.push(finite_or_err(g, f, "rail displacement PSD")?);
             Ok(())
         })?;

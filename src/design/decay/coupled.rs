@@ -4,7 +4,7 @@
 use std::f64::consts::PI;
 
 use crate::error::{Error, InvalidInput, Result};
-use crate::physics::coupled::{speed_transfer, Coupled};
+use crate::physics::coupled::{incoherent_gain, speed_transfer, Coupled};
 use crate::physics::model::Model;
 use crate::C64;
 
@@ -216,7 +216,15 @@ pub(super) fn band_mean_squares(
             let gr = input.temporal_psd(&model.irregularity, f, speed_m_per_s);
             let h1 = speed_transfer(t1, omega, speed_m_per_s, &coupled.wheel_x);
             let h2 = speed_transfer(t2, omega, speed_m_per_s, &coupled.wheel_x);
-            (h1.norm_sqr() * gr, h2.norm_sqr() * gr)
+            let (g1, g2) = (h1.norm_sqr() * gr, h2.norm_sqr() * gr);
+            // a wheel roughness's incoherent term (MODEL.md §10)
+            match &model.wheel_roughness {
+                Some(w) => {
+                    let gw = input.temporal_psd(w, f, speed_m_per_s);
+                    (g1 + incoherent_gain(t1) * gw, g2 + incoherent_gain(t2) * gw)
+                }
+                None => (g1, g2),
+            }
         })
         .collect();
     let mut ms = (0.0, 0.0);

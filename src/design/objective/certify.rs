@@ -255,6 +255,22 @@ impl Scan<'_> {
         self.rail_input_bound(l, fa, fa / na) * self.ev.env.statistic.weight(fb)
     }
 
+    /// An upper bound of a wheel roughness's weighted input `G_w(f, V)·w(f)` (MODEL.md §10)
+    /// of load `l` over the box `[f_a, f_b] × [n_a, …]`, as [`Scan::box_input`] bounds the
+    /// rail's: `G_w = n·S_w(n)/f·|H(2πn·a)|²` is at most the least non-increasing majorant
+    /// of `n·S_w` ([`crate::physics::spectra::Spectrum::line_majorant`]) at `n_a` times the
+    /// filter's majorant there, over `f_a`; the weight at most `w(f_b)`. Infinite where no
+    /// majorant is derived (refused before: [`Envelope::why_not_certified`]).
+    pub(super) fn wheel_box_input(&self, l: usize, fa: f64, fb: f64, na: f64) -> f64 {
+        let Some(w) = &self.model.wheel_roughness else {
+            return 0.0;
+        };
+        let fl = &self.filters[l];
+        let gain = fl.filter.gain_bound(2.0 * PI * na * fl.semi_axis_m);
+        w.line_majorant(na).map_or(f64::INFINITY, |m| m * gain / fa)
+            * self.ev.env.statistic.weight(fb)
+    }
+
     /// The bound of the weighted PSD of load `l` over grid interval `k`'s cubic parameters
     /// `p ∈ [p_a, p_b]` and wavenumbers `n ∈ [n_a, n_b]` (ARCHITECTURE.md "The certified
     /// worst case", with the proof): `(`[`h_bound`]`)²·`[`Scan::box_input`], the centre's
@@ -275,6 +291,9 @@ impl Scan<'_> {
         let fc = f0 + 0.5 * (pa + pb) * (f1 - f0);
         let hb = h_bound(&self.cubic(l, k), &self.dx(), (pa, pb), (na, nb));
         let gw = self.box_input(l, fa, fb, na);
+        // a wheel roughness's incoherent term (MODEL.md §10): `Σ_j|t_j|²` bounded by the rows'
+        // change over the box, `G_w·w` by its majorant
+        let wheel = self.model.wheel_roughness.is_some();
         // split where the larger share of the bound's slack is: the phases and `G_r`'s fall
         // over the wavenumbers, or the rows and the weight over the frequencies
         let slack_n = hb.slack_phase + 0.5 * hb.sum_t0 * (gw / self.box_input(l, fa, fb, nb) - 1.0);
@@ -286,11 +305,18 @@ impl Scan<'_> {
         let uc = nc / fc;
         let inside = uc >= u_range.0 * (1.0 - 1e-12) && uc <= u_range.1 * (1.0 + 1e-12);
         let centre = inside.then(|| {
-            let value = hb.centre.norm_sqr() * self.input(l, fc, fc / nc);
+            let mut value = hb.centre.norm_sqr() * self.input(l, fc, fc / nc);
+            if wheel {
+                value += hb.centre_sq * self.wheel_at(l, fc, fc / nc);
+            }
             (value, fc, uc.clamp(u_range.0, u_range.1))
         });
+        let mut bound = hb.bound * hb.bound * gw;
+        if wheel {
+            bound += hb.sq_bound * self.wheel_box_input(l, fa, fb, na);
+        }
         Bounded {
-            bound: hb.bound * hb.bound * gw,
+            bound,
             split_n: slack_n >= slack_f,
             centre,
         }
@@ -305,6 +331,10 @@ struct HBound {
     centre: C64,
     /// `Σ_j |t_j(p_c)|`.
     sum_t0: f64,
+    /// `Σ_j |t_j(p_c)|²` (a wheel roughness's factor at the centre).
+    centre_sq: f64,
+    /// At least `Σ_j |t_j(p)|²` everywhere in the box: `Σ_j (|t_j(p_c)| + e1_j)²`.
+    sq_bound: f64,
     /// How much the phases move `|H|` across the box's wavenumbers (first order).
     slack_phase: f64,
     /// How much the rows move across the box's frequencies (`Σ_j` of the bound of
@@ -387,6 +417,8 @@ fn h_bound(cu: &Cubic, dx: &[f64; 4], (pa, pb): (f64, f64), (na, nb): (f64, f64)
         sum_t0,
         slack_phase: r * sum_d1,
         slack_rows: e1.iter().sum(),
+        centre_sq: t0.iter().map(|z| z.norm_sqr()).sum(),
+        sq_bound: (0..4).map(|j| (abs(t0[j]) + e1[j]).powi(2)).sum(),
     }
 }
 #[cfg(test)]

@@ -17,9 +17,16 @@ pub fn check_input_in_band(model: &Model, env: &Envelope) -> std::result::Result
     let grid = env.grid();
     for &v_kmh in &env.speeds_kmh {
         let v = v_kmh / 3.6;
+        // the rail's irregularity or, where a study gives one, the wheels' roughness
+        let wheel = |f: f64| {
+            model
+                .wheel_roughness
+                .as_ref()
+                .is_some_and(|w| w.temporal_psd(f, v) > 0.0)
+        };
         let any = grid
             .iter()
-            .any(|&f| model.irregularity.temporal_psd(f, v) > 0.0);
+            .any(|&f| model.irregularity.temporal_psd(f, v) > 0.0 || wheel(f));
         if !any {
             return Err(InvalidInput::new(
                 "irregularity",

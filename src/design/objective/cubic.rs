@@ -32,6 +32,17 @@ impl Cubic {
         }
     }
 
+    /// `Σ_j |t_j(u)|²`: the rows' incoherent sum, what a wheel roughness reads (MODEL.md §10).
+    #[inline]
+    pub(super) fn sq(&self, u: f64) -> f64 {
+        let mut s = 0.0;
+        for q in 0..8 {
+            let t = ((self.d[q] * u + self.c[q]) * u + self.b[q]) * u + self.a[q];
+            s += t * t;
+        }
+        s
+    }
+
     /// `|Σ_j t_j(u)·p_j|²` with `p₀ = 1` (the leading wheel's phase).
     #[inline]
     pub(super) fn h2(&self, u: f64, p: &[C64; 4]) -> f64 {

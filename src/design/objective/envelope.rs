@@ -401,6 +401,16 @@ impl Envelope {
                 model.irregularity.label()
             ));
         }
+        if let Some(w) = &model.wheel_roughness {
+            if w.line_majorant(n_min).is_none() {
+                return Some(format!(
+                    "no bound is derived for the wheel roughness {} (needs a non-increasing \
+                     majorant of n·S_n(n) above {n_min:.4} cycle/m: tables, one-third-octave \
+                     levels, Sato, FRA, German or sums of them)",
+                    w.label()
+                ));
+            }
+        }
         None
     }
 

@@ -8,8 +8,8 @@ use std::f64::consts::PI;
 
 use crate::error::{Error, InvalidInput, Result};
 use crate::physics::contact_filter::InputFilter;
-use crate::physics::coupled::Coupled;
 use crate::physics::coupled::MultiCoupled;
+use crate::physics::coupled::{incoherent_gain, Coupled};
 use crate::physics::model::{LoadCase, Model};
 use crate::physics::track::{lane_groups, Track};
 use crate::physics::vehicle::{Mat4, VehicleModel};
@@ -256,9 +256,16 @@ impl Evaluator {
             .collect();
         let speeds = &self.env.speeds_kmh;
         let t_parts = rows_by_part(&t, nl);
+        // `Σ_j |t_j|²` per row, for a wheel roughness only (MODEL.md §10)
+        let tsq = match model.wheel_roughness {
+            Some(_) => t.iter().map(incoherent_gain).collect(),
+            None => Vec::new(),
+        };
         let filters = load_filters(model, &self.loads);
         // the input on the grid per speed: the evaluator's own for its model's spectrum
-        let same_input = model.irregularity == self.base.irregularity && filters == self.filters;
+        let same_input = model.irregularity == self.base.irregularity
+            && model.wheel_roughness == self.base.wheel_roughness
+            && filters == self.filters;
         let mut scan = Scan {
             ev: self,
             model,
@@ -267,6 +274,7 @@ impl Evaluator {
             wheel_x,
             t,
             tabs2,
+            tsq,
             t_parts,
             inputs: Vec::with_capacity(speeds.len()),
             scratch: RefCell::new(ScanScratch::default()),
@@ -451,7 +459,9 @@ fn load_filters(model: &Model, loads: &[LoadCase]) -> Vec<InputFilter> {
 }
 
 /// The weighted input `G_r·w` on the grid `freqs` at `v` m/s: `nf` values without a contact
-/// filter (shared by the loads), else `nl·nf`, load by load ([`Scan::grid_input`]).
+/// filter (shared by the loads), else `nl·nf`, load by load ([`Scan::grid_input`]); with a
+/// wheel roughness, its weighted input `G_w·w` follows, `nl·nf` values load by load
+/// ([`Scan::wheel_input`]).
 pub(super) fn grid_inputs(
     model: &Model,
     filters: &[InputFilter],
@@ -460,18 +470,25 @@ pub(super) fn grid_inputs(
     v: f64,
 ) -> Vec<f64> {
     let spec = &model.irregularity;
-    if filters.iter().all(|f| f.filter.is_none()) {
-        return freqs
+    let mut out: Vec<f64> = if filters.iter().all(|f| f.filter.is_none()) {
+        freqs
             .iter()
             .map(|&f| weighted_input(spec, &InputFilter::NONE, stat, f, v))
-            .collect();
+            .collect()
+    } else {
+        filters
+            .iter()
+            .flat_map(|fl| {
+                freqs
+                    .iter()
+                    .map(move |&f| weighted_input(spec, fl, stat, f, v))
+            })
+            .collect()
+    };
+    if let Some(w) = &model.wheel_roughness {
+        for fl in filters {
+            out.extend(freqs.iter().map(|&f| weighted_input(w, fl, stat, f, v)));
+        }
     }
-    filters
-        .iter()
-        .flat_map(|fl| {
-            freqs
-                .iter()
-                .map(move |&f| weighted_input(spec, fl, stat, f, v))
-        })
-        .collect()
+    out
 }

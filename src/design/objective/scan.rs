@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 
 use crate::error::Result;
 use crate::physics::contact_filter::InputFilter;
-use crate::physics::coupled::speed_transfer;
+use crate::physics::coupled::{incoherent_gain, speed_transfer};
 use crate::physics::model::Model;
 use crate::C64;
 
@@ -46,11 +46,15 @@ pub(super) struct Scan<'a> {
     pub(super) t: Vec<[C64; 4]>,
     /// `(Σ_j |t_j|)²` per `t` entry (the comb-free bound without `G_r·w`).
     pub(super) tabs2: Vec<f64>,
+    /// `Σ_j |t_j|²` per `t` entry, the factor of a wheel roughness's input `G_w·w` (MODEL.md
+    /// §10); empty without one.
+    pub(super) tsq: Vec<f64>,
     /// `t` by load and part for the grid curves ([`Scan::curves`]): `t_parts[(l·8 + c)·nf + k]`
     /// is part `c` (`re t_0, im t_0, re t_1, …, im t_3`) of `t[k·nl + l]`.
     pub(super) t_parts: Vec<f64>,
     /// `G_r·w` on the grid per grid speed: `inputs[speed index][k]`, or `[l·nf + k]` with a
-    /// contact filter ([`Scan::grid_input`], [`Scan::load_input`]).
+    /// contact filter ([`Scan::grid_input`], [`Scan::load_input`]); with a wheel roughness
+    /// `G_w·w` per load after it ([`Scan::wheel_input`]).
     pub(super) inputs: Vec<Vec<f64>>,
     /// Reused buffers (the scan is single-threaded per position).
     pub(super) scratch: RefCell<ScanScratch>,
@@ -120,20 +124,56 @@ impl Scan<'_> {
         ));
     }
 
-    /// Load `l`'s run of a grid input from [`Scan::grid_input`].
+    /// Whether the rail's grid input is one run shared by the loads (no contact filter).
+    #[inline]
+    fn rail_shared(&self) -> bool {
+        self.filters.iter().all(|f| f.filter.is_none())
+    }
+
+    /// Load `l`'s run of the rail's grid input `G_r·w` from [`Scan::grid_input`].
     #[inline]
     pub(super) fn load_input<'b>(&self, input: &'b [f64], l: usize) -> &'b [f64] {
         let nf = self.ev.freqs.len();
-        if input.len() == nf {
-            input
+        if self.rail_shared() {
+            &input[..nf]
         } else {
             &input[l * nf..(l + 1) * nf]
         }
     }
 
+    /// Load `l`'s run of the wheel roughness's grid input `G_w·w` from [`Scan::grid_input`]
+    /// (after the rail's runs), `None` without a wheel roughness.
+    #[inline]
+    pub(super) fn wheel_input<'b>(&self, input: &'b [f64], l: usize) -> Option<&'b [f64]> {
+        self.model.wheel_roughness.as_ref()?;
+        let nf = self.ev.freqs.len();
+        let rail = if self.rail_shared() {
+            nf
+        } else {
+            self.nl() * nf
+        };
+        Some(&input[rail + l * nf..rail + (l + 1) * nf])
+    }
+
+    /// The weighted input `G_w(f, V)·w(f)` of the wheel roughness for load `l` (its contact
+    /// filter applied), 0 without one.
+    #[inline]
+    pub(super) fn wheel_at(&self, l: usize, f: f64, v: f64) -> f64 {
+        match &self.model.wheel_roughness {
+            Some(w) => weighted_input(w, &self.filters[l], self.ev.env.statistic, f, v),
+            None => 0.0,
+        }
+    }
+
+    /// The weighted PSD of load `l` at `f` Hz and `v` m/s from the transfer row there:
+    /// `|H|²·G_r·w`, plus `Σ_j|t_j|²·G_w·w` with a wheel roughness (MODEL.md §10).
     pub(super) fn psd_from_row(&self, row: &[C64; 4], l: usize, f: f64, v: f64) -> f64 {
         let omega = 2.0 * PI * f;
-        speed_transfer(row, omega, v, &self.wheel_x).norm_sqr() * self.input(l, f, v)
+        let g = speed_transfer(row, omega, v, &self.wheel_x).norm_sqr() * self.input(l, f, v);
+        match self.model.wheel_roughness {
+            Some(_) => g + incoherent_gain(row) * self.wheel_at(l, f, v),
+            None => g,
+        }
     }
 
     /// Wheel offsets `x_j − x_1`, m.
@@ -150,6 +190,7 @@ impl Scan<'_> {
         // the phases of every grid frequency (shared by the loads), then one tight loop per
         // load: the same operations in the same order as a loop over (frequency, load)
         let nf = freqs.len();
+        let nl = self.nl();
         let mut scratch = self.scratch.borrow_mut();
         // every entry of `phases` and of `out` is written below: sized once, not zeroed
         let phases = &mut scratch.phases;
@@ -162,6 +203,11 @@ impl Scan<'_> {
             o.resize(nf, 0.0);
             let t = &self.t_parts[l * 8 * nf..(l + 1) * 8 * nf];
             grid_psd(nf, t, phases, &self.load_input(input, l)[..nf], o);
+            if let Some(wi) = self.wheel_input(input, l) {
+                for (k, g) in o.iter_mut().enumerate() {
+                    *g += self.tsq[k * nl + l] * wi[k];
+                }
+            }
         }
         // the first non-finite value in (frequency, load) order, as that loop would stop at
         let first = out
@@ -180,15 +226,24 @@ impl Scan<'_> {
         self.ev.env.statistic.of_curve(&self.ev.freqs, g)
     }
 
+    /// The comb-free bound of grid point `k` of load `l` (without the margin):
+    /// `(Σ_j|t_j|)²·G_r·w`, plus `Σ_j|t_j|²·G_w·w` with a wheel roughness.
+    #[inline]
+    fn comb_free(&self, input: &[f64], l: usize, k: usize) -> f64 {
+        let nl = self.nl();
+        let g = self.tabs2[k * nl + l] * self.load_input(input, l)[k];
+        match self.wheel_input(input, l) {
+            Some(wi) => g + self.tsq[k * nl + l] * wi[k],
+            None => g,
+        }
+    }
+
     /// Upper bound of the peak statistic of (load, speed) over the band (for band statistics,
     /// the statistic of the envelope curve, which bounds it as well).
     pub(super) fn envelope_max(&self, l: usize, input: &[f64]) -> f64 {
-        let nl = self.nl();
         if self.ev.env.statistic.is_peak() {
-            self.load_input(input, l)
-                .iter()
-                .enumerate()
-                .map(|(k, g_in)| self.tabs2[k * nl + l] * g_in)
+            (0..self.ev.freqs.len())
+                .map(|k| self.comb_free(input, l, k))
                 .fold(0.0, f64::max)
                 * BOUND_MARGIN
         } else {
@@ -233,7 +288,18 @@ impl Scan<'_> {
     ) {
         let freqs = &self.ev.freqs;
         let nl = self.nl();
+        let wheel = self.wheel_input(input, l);
         let input = self.load_input(input, l);
+        // with a wheel roughness (MODEL.md §10), its incoherent term: at a grid point from the
+        // grid's `Σ|t_j|²` and `G_w·w`, between from the cubic's rows and `G_w·w` at `f`
+        let at_grid = |g: f64, k: usize| match wheel {
+            Some(wi) => g + self.tsq[k * nl + l] * wi[k],
+            None => g,
+        };
+        let between = |g: f64, cubic: &Cubic, u: f64, f: f64| match wheel {
+            Some(_) => g + cubic.sq(u) * self.wheel_at(l, f, v),
+            None => g,
+        };
         let last = freqs.len() - 1;
         let (lo_band, hi_band) = (freqs[0], freqs[last]);
         let inv_m = 1.0 / m as f64;
@@ -244,7 +310,13 @@ impl Scan<'_> {
         // the point before the run: on interval ka − 1 at u = (m − 1)/m
         let p = ph.next_phases();
         g.push(if ka > 0 && in_band(f_start) {
-            self.cubic(l, ka - 1).h2((m - 1) as f64 * inv_m, &p) * self.input(l, f_start, v)
+            let (cubic, u) = (self.cubic(l, ka - 1), (m - 1) as f64 * inv_m);
+            between(
+                cubic.h2(u, &p) * self.input(l, f_start, v),
+                &cubic,
+                u,
+                f_start,
+            )
         } else {
             f64::NEG_INFINITY
         });
@@ -253,28 +325,35 @@ impl Scan<'_> {
             let p = ph.next_phases();
             let row = &self.t[k * nl + l];
             let hh = row[0] + row[1] * p[1] + row[2] * p[2] + row[3] * p[3];
-            g.push(hh.norm_sqr() * input[k]);
+            g.push(at_grid(hh.norm_sqr() * input[k], k));
             let cubic = self.cubic(l, k);
             for i in 1..m {
                 let p = ph.next_phases();
                 let f = freqs[k] + h * i as f64;
-                g.push(cubic.h2(i as f64 * inv_m, &p) * self.input(l, f, v));
+                let u = i as f64 * inv_m;
+                g.push(between(cubic.h2(u, &p) * self.input(l, f, v), &cubic, u, f));
             }
         }
         // the grid point kb and the point after it (on interval kb, or past the band)
         let p = ph.next_phases();
         let row = &self.t[kb * nl + l];
         let hh = row[0] + row[1] * p[1] + row[2] * p[2] + row[3] * p[3];
-        g.push(hh.norm_sqr() * input[kb]);
+        g.push(at_grid(hh.norm_sqr() * input[kb], kb));
         let p = ph.next_phases();
         let f = freqs[kb] + h;
         g.push(if !in_band(f) {
             f64::NEG_INFINITY
         } else if kb < last {
-            self.cubic(l, kb).h2(inv_m, &p) * self.input(l, f, v)
+            let cubic = self.cubic(l, kb);
+            between(cubic.h2(inv_m, &p) * self.input(l, f, v), &cubic, inv_m, f)
         } else {
+            // past the last grid point: the last row held (as the rail's term holds it)
             let hh = row[0] + row[1] * p[1] + row[2] * p[2] + row[3] * p[3];
-            hh.norm_sqr() * self.input(l, f, v)
+            let g = hh.norm_sqr() * self.input(l, f, v);
+            match wheel {
+                Some(_) => g + self.tsq[kb * nl + l] * self.wheel_at(l, f, v),
+                None => g,
+            }
         });
     }
 
@@ -351,7 +430,6 @@ impl Scan<'_> {
     ) -> Vec<(f64, f64)> {
         let freqs = &self.ev.freqs;
         let nf = freqs.len();
-        let nl = self.nl();
         let m = self.sub_steps(v);
         let df = self.ev.env.df_hz;
         let h = df / m as f64;
@@ -362,8 +440,7 @@ impl Scan<'_> {
         let floor_kept = beat.is_nan() || beat <= 0.0;
         let mut reach = std::mem::take(&mut self.scratch.borrow_mut().reach);
         reach.clear();
-        let li = self.load_input(input, l);
-        reach.extend((0..nf).map(|j| self.tabs2[j * nl + l] * li[j] * BOUND_MARGIN >= beat));
+        reach.extend((0..nf).map(|j| self.comb_free(input, l, j) * BOUND_MARGIN >= beat));
         let kept = |k: usize| {
             floor_kept
                 || reach[k.saturating_sub(1)..(k + 3).min(nf)]

@@ -155,6 +155,14 @@ pub struct Model {
     pub contact: Contact,
     /// Input irregularity spectrum. Default Sato `A = 4.15e-8` (MODEL.md §4).
     pub irregularity: Spectrum,
+    /// Wheel roughness (`[model.wheel_roughness]`, MODEL.md §10,
+    /// [`crate::physics::spectra::wheel`]): one-sided spatial PSD of each wheel's own
+    /// roughness, in any form of [`Spectrum`] (a `table`, `third_octave` levels, …), the same
+    /// on every wheel but uncorrelated between the wheels and with the rail's. Default none:
+    /// no wheel roughness (the paper's input; every result as without the key). No default
+    /// table is built in: a study gives its measured wheels.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wheel_roughness: Option<Spectrum>,
     pub setup: Setup,
     /// Named cars for a fleet envelope (`[[model.vehicles]]`, [`crate::physics::fleet`]):
     /// presets or given in full. Default none: the envelope covers `vehicle` alone.
@@ -237,6 +245,9 @@ impl Model {
         self.contact.validate()?;
         check_loads("loads", &self.loads.0)?;
         self.irregularity.validate("irregularity")?;
+        if let Some(w) = &self.wheel_roughness {
+            w.validate("wheel_roughness")?;
+        }
         let (lb, lw) = (
             self.vehicle.bogie_half_distance_m,
             self.vehicle.wheelbase_half_m,

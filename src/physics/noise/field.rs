@@ -24,8 +24,11 @@
 use std::f64::consts::PI;
 
 use crate::error::{Error, InvalidInput, Result};
+use crate::physics::contact::input_filter;
+use crate::physics::contact_filter::InputFilter;
 use crate::physics::coupled::{contact_forces, finite_or_err, LoadCoupling};
 use crate::physics::model::{LoadCase, Model, Support};
+use crate::physics::spectra::Spectrum;
 use crate::physics::track::{par_frequencies, FactoredLanes, Track, TrackPlan};
 use crate::C64;
 
@@ -56,6 +59,11 @@ pub struct NoiseField {
     /// Rail seats planned (points after the grid), 0 without a sleeper layer.
     seats: usize,
     loads: Vec<LoadCoupling>,
+    /// The contact filter of each load (MODEL.md §10; none by default).
+    filters: Vec<InputFilter>,
+    /// The wheels' roughness (MODEL.md §10), if the model gives one: its incoherent term
+    /// `Σ_j|t_j(x)|²·G_w` joins every velocity.
+    wheel: Option<Spectrum>,
 }
 
 impl NoiseField {
@@ -112,6 +120,11 @@ impl NoiseField {
             grid_w,
             seats,
             loads: loads.iter().map(|c| LoadCoupling::new(model, c)).collect(),
+            filters: loads
+                .iter()
+                .map(|c| input_filter(model, c.payload_kg))
+                .collect(),
+            wheel: model.wheel_roughness.clone(),
         })
     }
 
@@ -122,7 +135,8 @@ impl NoiseField {
 
     /// The band velocities of every load (outer) and speed (inner, m/s) for the bands
     /// `bands`, each integrated on a uniform grid of step at most `df_hz`:
-    /// `out[load·speeds.len() + s][band]`.
+    /// `out[load·speeds.len() + s][band]`. The rail's input `G_r` (and a wheel roughness's
+    /// `G_w`, planned with the field) is filtered by the load's contact filter.
     pub fn band_velocities(
         &self,
         model: &Model,
@@ -143,13 +157,22 @@ impl NoiseField {
             let n = grid.len();
             for (c, case) in out.iter_mut().enumerate() {
                 let v = speeds[c % speeds.len()];
+                let load = c / speeds.len();
+                let fl = &self.filters[load];
                 let mut sums = [0.0; 3];
                 for (i, &f) in grid.iter().enumerate() {
                     let w = if i == 0 || i + 1 == n { 0.5 } else { 1.0 };
                     let step = (grid[n - 1] - grid[0]) / (n - 1) as f64;
-                    let g = (2.0 * PI * f).powi(2) * model.irregularity.temporal_psd(f, v);
+                    let g = (2.0 * PI * f).powi(2) * fl.temporal_psd(&model.irregularity, f, v);
                     for (s, u) in sums.iter_mut().zip(unit[k0 + i][c]) {
                         *s += w * step * g * u;
+                    }
+                    // the wheels' own roughness: per unit PSD of each, after the cases
+                    if let Some(wr) = &self.wheel {
+                        let g = (2.0 * PI * f).powi(2) * fl.temporal_psd(wr, f, v);
+                        for (s, u) in sums.iter_mut().zip(unit[k0 + i][cases + load]) {
+                            *s += w * step * g * u;
+                        }
                     }
                 }
                 for s in sums {
@@ -168,7 +191,9 @@ impl NoiseField {
     }
 
     /// Per frequency of `freqs` and per (load, speed): `[Σ_x w|u|², Σ_j|u_j|², Σ_i|u_s,i|²]`
-    /// per unit irregularity at wheel 1 (m³, m², m² per m² of irregularity).
+    /// per unit irregularity at wheel 1 (m³, m², m² per m² of irregularity); with a wheel
+    /// roughness, then per load the same sums of `Σ_j|t_j(x)|²`, the response to a unit
+    /// roughness at each wheel alone, summed in power over the wheels.
     fn unit_responses(&self, freqs: &[f64], speeds: &[f64]) -> Result<Vec<Vec<[f64; 3]>>> {
         let np = 4 + self.grid_w.len() + self.seats;
         let targets: Vec<usize> = (0..np).collect();
@@ -196,7 +221,6 @@ impl NoiseField {
         let omega = 2.0 * PI * f;
         let ar: [[C64; 4]; 4] = std::array::from_fn(|i| std::array::from_fn(|j| rows[j][i]));
         let seat_ratio = self.support.sleeper_transmissibility(omega);
-        let g0 = 4 + self.grid_w.len();
         let mut out = Vec::with_capacity(self.loads.len() * speeds.len());
         for load in &self.loads {
             let aw = load.wheelset_receptance(omega)?;
@@ -210,24 +234,50 @@ impl NoiseField {
                         frequency_hz: f,
                         detail: format!("singular coupled matrix for load {}", load.name),
                     })?;
-                let u2 = |t: usize| -> f64 {
-                    (0..4).map(|j| -rows[j][t] * fj[j]).sum::<C64>().norm_sqr()
-                };
-                let wheels: f64 = (0..4).map(u2).sum();
-                let rail: f64 = self
-                    .grid_w
-                    .iter()
-                    .enumerate()
-                    .map(|(i, w)| w * u2(4 + i))
-                    .sum();
-                let seats = match seat_ratio {
-                    Some(t) => t.norm_sqr() * (0..self.seats).map(|i| u2(g0 + i)).sum::<f64>(),
-                    None => 0.0,
-                };
-                out.push([rail, wheels, seats]);
+                out.push(self.sums(rows, &fj, seat_ratio));
+            }
+        }
+        if self.wheel.is_some() {
+            for load in &self.loads {
+                let aw = load.wheelset_receptance(omega)?;
+                let mut acc = [0.0; 3];
+                for j in 0..4 {
+                    let mut r = [C64::new(0.0, 0.0); 4];
+                    r[j] = C64::new(1.0, 0.0);
+                    let fj =
+                        contact_forces(&ar, &aw, load.k_h, &r).ok_or_else(|| Error::Numerical {
+                            what: "wheel–rail coupled solve",
+                            frequency_hz: f,
+                            detail: format!("singular coupled matrix for load {}", load.name),
+                        })?;
+                    for (a, s) in acc.iter_mut().zip(self.sums(rows, &fj, seat_ratio)) {
+                        *a += s;
+                    }
+                }
+                out.push(acc);
             }
         }
         Ok(out)
+    }
+
+    /// `[Σ_x w|u|², Σ_j|u_j|², Σ_i|u_s,i|²]` of the rail displacement `u(x) = −Σ_j α(x,
+    /// x_j)·F_j` under the contact forces `fj` (`rows[j][t] = α(x_t, x_j)`; the sleepers through
+    /// the transmissibility `seat_ratio`).
+    fn sums(&self, rows: &[Vec<C64>], fj: &[C64; 4], seat_ratio: Option<C64>) -> [f64; 3] {
+        let g0 = 4 + self.grid_w.len();
+        let u2 = |t: usize| -> f64 { (0..4).map(|j| -rows[j][t] * fj[j]).sum::<C64>().norm_sqr() };
+        let wheels: f64 = (0..4).map(u2).sum();
+        let rail: f64 = self
+            .grid_w
+            .iter()
+            .enumerate()
+            .map(|(i, w)| w * u2(4 + i))
+            .sum();
+        let seats = match seat_ratio {
+            Some(t) => t.norm_sqr() * (0..self.seats).map(|i| u2(g0 + i)).sum::<f64>(),
+            None => 0.0,
+        };
+        [rail, wheels, seats]
     }
 }
 

@@ -43,6 +43,7 @@ use crate::numerics::bands::{third_octave_edges, Edges};
 
 mod table_csv;
 pub use table_csv::parse_table_csv;
+pub mod wheel;
 
 const TWO_PI: f64 = 2.0 * PI;
 const CM2_TO_M2: f64 = 1e-4;

@@ -25,6 +25,10 @@ use crate::C64;
 /// Stream tag of the irregularity phases in [`SplitMix64::stream`].
 pub const TAG_IRREGULARITY: u64 = 0x1_7D;
 
+/// Stream tags of the four wheels' roughness phases (MODEL.md §10), leading wheel first:
+/// each wheel its own stream, none the rail's.
+pub const TAG_WHEEL_ROUGHNESS: [u64; 4] = [0x1_7E1, 0x1_7E2, 0x1_7E3, 0x1_7E4];
+
 /// Largest profile grid (points) a realisation may allocate.
 pub const MAX_PROFILE_POINTS: usize = 1 << 23;
 
@@ -89,6 +93,37 @@ impl Profile {
         seed: u64,
         sample: u64,
     ) -> Result<Self> {
+        let stream = SplitMix64::stream(seed, sample, TAG_IRREGULARITY);
+        Self::realise_stream(spectrum, filter, (n_lo, n_hi), (s_min, s_max), stream)
+    }
+
+    /// Wheel `wheel`'s own roughness (MODEL.md §10; 0 the leading wheel), as
+    /// [`Profile::realise_filtered`] of the wheel's spectrum over the distance it rolls,
+    /// `s ∈ [0, s_max]` m, with the harmonics `n ∈ [n_lo, n_hi]` cycle/m: its phases from the
+    /// stream `TAG_WHEEL_ROUGHNESS[wheel]` of `seed` and `sample`, so each wheel's
+    /// realisation is reproducible and independent of the rail's and of the other wheels'.
+    pub fn realise_wheel(
+        spectrum: &Spectrum,
+        filter: &InputFilter,
+        (n_lo, n_hi): (f64, f64),
+        s_max: f64,
+        seed: u64,
+        sample: u64,
+        wheel: usize,
+    ) -> Result<Self> {
+        let tag = TAG_WHEEL_ROUGHNESS[wheel.min(3)];
+        let stream = SplitMix64::stream(seed, sample, tag);
+        Self::realise_stream(spectrum, filter, (n_lo, n_hi), (0.0, s_max), stream)
+    }
+
+    /// The realisation of the filtered spectrum with the phases of `rng`.
+    fn realise_stream(
+        spectrum: &Spectrum,
+        filter: &InputFilter,
+        (n_lo, n_hi): (f64, f64),
+        (s_min, s_max): (f64, f64),
+        mut rng: SplitMix64,
+    ) -> Result<Self> {
         if !(n_lo > 0.0 && n_hi > n_lo && n_hi.is_finite()) {
             return Err(InvalidInput::new(
                 "irregularity wavenumbers",
@@ -116,7 +151,6 @@ impl Profile {
         let need = need_f as usize;
         let p = need.next_power_of_two().max(16);
         let dn = 1.0 / (p as f64 * h);
-        let mut rng = SplitMix64::stream(seed, sample, TAG_IRREGULARITY);
         let mut c = vec![C64::new(0.0, 0.0); p];
         for (i, ci) in c.iter_mut().enumerate().take(p / 2).skip(1) {
             // draw the phase for every harmonic, so that the band does not shift the stream

@@ -112,6 +112,8 @@ pub struct Plan {
     spectrum: Spectrum,
     /// The load's contact filter on the profile's spectrum (MODEL.md §10).
     filter: InputFilter,
+    /// The wheels' roughness (MODEL.md §10), if the model gives one.
+    wheel_roughness: Option<Spectrum>,
 }
 
 impl Plan {
@@ -176,7 +178,39 @@ impl Plan {
             delta0,
             spectrum: model.irregularity.clone(),
             filter: crate::physics::contact::input_filter(model, c.payload_kg),
+            wheel_roughness: model.wheel_roughness.clone(),
         })
+    }
+
+    /// The wheels' own roughness profiles of realisation `r` (MODEL.md §10), one per wheel,
+    /// leading first, over the distance each rolls in the run (`[0, V·(steps + 1)·Δt]`), the
+    /// wavenumbers and the contact filter of the rail's profile: empty without a wheel
+    /// roughness or without irregularity. Each wheel's phases are a stream of its own from
+    /// the run's seed and realisation, independent of the rail's and of the other wheels'.
+    pub fn wheel_profiles(&self, r: usize) -> Result<Vec<Profile>> {
+        let Some(w) = self
+            .wheel_roughness
+            .as_ref()
+            .filter(|_| self.config.irregularity)
+        else {
+            return Ok(Vec::new());
+        };
+        let v = self.config.speed_m_per_s;
+        let [f_lo, f_hi] = self.config.band_hz;
+        let rolled = v * (self.steps as f64 + 1.0) * self.dt;
+        (0..4)
+            .map(|j| {
+                Profile::realise_wheel(
+                    w,
+                    &self.filter,
+                    (0.5 * f_lo / v, 2.0 * f_hi / v),
+                    rolled,
+                    self.config.seed,
+                    r as u64,
+                    j,
+                )
+            })
+            .collect()
     }
 
     /// The irregularity profile of realisation `r`.
@@ -223,7 +257,8 @@ impl Plan {
             profile,
             self.observation,
             c.self_weight,
-        );
+        )
+        .with_wheel_profiles(self.wheel_profiles(r)?);
         if c.start == Start::Static {
             sys.set_static()?;
         }

@@ -134,6 +134,8 @@ pub(super) struct System<'a> {
     point_speed: f64,
     profile_speed: f64,
     profile: Profile,
+    /// Each wheel's own roughness (MODEL.md §10), by distance rolled `V·t`; empty without.
+    wheel_profiles: Vec<Profile>,
     obs0: f64,
     obs_speed: f64,
     q: Vec<f64>,
@@ -204,6 +206,7 @@ impl<'a> System<'a> {
             point_speed,
             profile_speed,
             profile,
+            wheel_profiles: Vec::new(),
             obs0: obs.0,
             obs_speed: obs.1,
             q: vec![0.0; m],
@@ -230,6 +233,13 @@ impl<'a> System<'a> {
             w_at: vec![0.0; np],
             delta: vec![0.0; np],
         }
+    }
+
+    /// With wheel `j`'s own roughness `wheel_profiles[j]` (MODEL.md §10): it moves with the
+    /// wheel, read at the distance rolled `V·t` and added to the rail's irregularity under it.
+    pub(super) fn with_wheel_profiles(mut self, wheel_profiles: Vec<Profile>) -> Self {
+        self.wheel_profiles = wheel_profiles;
+        self
     }
 
     pub(super) fn point_x(&self, j: usize, t: f64) -> f64 {
@@ -302,7 +312,10 @@ impl<'a> System<'a> {
             for j in 0..self.x0.len() {
                 rail.shapes_at(self.point_x(j, 0.0), &mut phi);
                 let w: f64 = phi.iter().zip(&self.q).map(|(a, b)| a * b).sum();
-                let r = self.profile.at(self.x0[j]);
+                let mut r = self.profile.at(self.x0[j]);
+                if let Some(w) = self.wheel_profiles.get(j) {
+                    r += w.at(0.0);
+                }
                 self.z[W0 + j] = w + r - delta0;
             }
             let kbb: SMatrix<f64, 6, 6> = bodies.k.fixed_view::<6, 6>(0, 0).into_owned();
@@ -368,7 +381,10 @@ impl<'a> System<'a> {
             } => {
                 let mut fv = bodies.gravity;
                 for j in 0..np {
-                    let r = self.profile.at(self.x0[j] + self.profile_speed * t);
+                    let mut r = self.profile.at(self.x0[j] + self.profile_speed * t);
+                    if let Some(w) = self.wheel_profiles.get(j) {
+                        r += w.at(self.profile_speed * t);
+                    }
                     let d = r + self.w_at[j] - self.z[W0 + j];
                     let f = contact.force(d);
                     self.delta[j] = d;
