@@ -122,3 +122,29 @@ def cli_run_json(args):
     from conftest import run_cli
 
     return run_cli("optimise", *args, "--json")
+
+
+WHEEL_BANDS = [(0.1, 2.0), (0.05, -1.0), (0.025, -5.0), (0.0125, -9.0), (0.00625, -13.0)]
+
+
+def test_psd_with_wheel_roughness_equals_cli_and_exceeds_the_rail_alone(tmp_path):
+    """[model.wheel_roughness] passes through the model dict: the PSD with it is the CLI's
+    (the same key in a study file) and larger than the rail's alone at every frequency."""
+    bands = ", ".join(f"{{ wavelength_m = {w}, level_db = {l} }}" for w, l in WHEEL_BANDS)
+    study = tmp_path / "wheel.toml"
+    study.write_text(f'[model.wheel_roughness]\nkind = "third_octave"\nbands = [{bands}]\n')
+    _, cols = cli_csv(
+        "psd", "--study", study, "--sleepers", 84, "--speed", 80, "--load", "AW0",
+        "--fmin", 500, "--fmax", 900, "--df", 4,
+    )
+    m = sp.Model.from_dict({
+        "wheel_roughness": {
+            "kind": "third_octave",
+            "bands": [{"wavelength_m": w, "level_db": l} for w, l in WHEEL_BANDS],
+        }
+    })
+    f = sp.frequency_grid(500, 900, 4)
+    g = sp.psd(f, sleepers=84, speed_kmh=80, load="AW0", model=m)
+    plain = sp.psd(f, sleepers=84, speed_kmh=80, load="AW0")
+    assert list(g) == cli_floats(cols["psd_m2_per_hz"])
+    assert all(a > b for a, b in zip(g, plain))

@@ -9,3 +9,4 @@ mod certify;
 mod contact_filter;
 mod objective;
 mod robust;
+mod wheel_roughness;

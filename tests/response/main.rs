@@ -10,3 +10,4 @@ mod coupled;
 mod decay;
 mod noise;
 mod structure;
+mod wheel_roughness;

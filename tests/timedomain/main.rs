@@ -9,3 +9,4 @@ mod cancel;
 mod pattern_td;
 mod timedomain;
 mod verify_td;
+mod wheel_roughness;

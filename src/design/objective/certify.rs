@@ -247,8 +247,8 @@ impl Scan<'_> {
     /// cycles/m): `G_r = n·S_n(n)/f` with `n·S_n(n)` non-increasing in `n` (the spectra of
     /// `spectrum_non_increasing`, checked when the tolerance is validated) is at most its
     /// value at `(f_a, n_a)`, and the weight `w` (1, `ω²`, `ω⁴`) at most `w(f_b)`. The one
-    /// place the certified bound reads the input: a further term of the input (a contact
-    /// filter of the wavenumber, a wheel roughness) is bounded here.
+    /// place the certified bound reads the rail's input (a wheel roughness's own term is
+    /// bounded beside it, [`Scan::wheel_box_input`]).
     /// With a contact filter, load `l`'s filter enters through its least non-increasing
     /// majorant ([`Scan::rail_input_bound`]), so the bound keeps its monotone form.
     pub(super) fn box_input(&self, l: usize, fa: f64, fb: f64, na: f64) -> f64 {

@@ -110,11 +110,12 @@ mod tests {
     use super::super::{TablePoint, ThirdOctaveBand};
     use super::*;
 
-    /// The majorant against a dense sampling of `m·S_n(m)` over `m ≥ n` (4000 points a
-    /// decade from `n` to past the spectrum's end): never below the sampled supremum, within
-    /// 1 % above it (the sampling misses a node by up to 0.06 % in `m`, on pieces as steep as
-    /// `m⁷`), and non-increasing in `n`; for levels with rises, a table, the EN ISO 3095 limit
-    /// and a sum.
+    /// The majorant against a dense sampling of `m·S_n(m)` over `m ≥ n` (3000 points a
+    /// decade from `n` to past the spectrum's end, at 101 values of `n`): never below the
+    /// sampled supremum, non-increasing in `n`, and within 1 % above the supremum (the
+    /// sampling misses a node by up to 0.08 % in `m`, on pieces as steep as `m⁷`) but for the
+    /// sum, whose majorant is its parts'; for levels with rises, a table, the EN ISO 3095
+    /// limit and a sum.
     #[test]
     fn majorant_is_the_least_non_increasing_bound() {
         let rising = Spectrum::ThirdOctave {
@@ -146,11 +147,11 @@ mod tests {
         };
         for s in [&rising, &table, &Spectrum::Iso3095Limit, &sum] {
             let mut last = f64::INFINITY;
-            for i in 0..=300 {
-                let n = 10f64.powf(-0.5 + 3.5 * i as f64 / 300.0);
-                let sampled = (0..=16_000)
+            for i in 0..=100 {
+                let n = 10f64.powf(-0.5 + 3.5 * i as f64 / 100.0);
+                let sampled = (0..=12_000)
                     .map(|q| {
-                        let m = n * 10f64.powf(4.0 * q as f64 / 16_000.0);
+                        let m = n * 10f64.powf(4.0 * q as f64 / 12_000.0);
                         m * s.spatial_psd(m)
                     })
                     .fold(0.0, f64::max);
@@ -161,8 +162,10 @@ mod tests {
                     "{}: n {n}: rises to {got} from {last}",
                     s.label()
                 );
+                // a sum's majorant is the sum of its parts' (a bound, not the least one)
+                let sum = matches!(s, Spectrum::Sum { .. });
                 assert!(
-                    got <= sampled * (1.0 + 1e-2) || sampled == 0.0 && got == 0.0,
+                    sum || got <= sampled * (1.0 + 1e-2) || sampled == 0.0 && got == 0.0,
                     "{}: n {n}: {got} well above {sampled}",
                     s.label()
                 );

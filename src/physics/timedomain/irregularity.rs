@@ -218,6 +218,33 @@ mod tests {
         }
     }
 
+    /// Each wheel's roughness (MODEL.md §10) is a stream of its own: the same call gives the
+    /// same bits, and the four wheels and the rail's profile of the same seed and sample
+    /// differ (their phases are drawn from other streams; the same spectrum and grid).
+    #[test]
+    fn wheel_streams_are_their_own() {
+        let s = Spectrum::default();
+        let n = (2.0, 80.0);
+        let w = |j| Profile::realise_wheel(&s, &InputFilter::NONE, n, 50.0, 7, 3, j).unwrap();
+        let rail =
+            Profile::realise_filtered(&s, &InputFilter::NONE, n.0, n.1, 0.0, 50.0, 7, 3).unwrap();
+        let same = |a: &Profile, b: &Profile| {
+            a.values.len() == b.values.len()
+                && a.values
+                    .iter()
+                    .zip(&b.values)
+                    .all(|(x, y)| x.to_bits() == y.to_bits())
+        };
+        assert!(same(&w(0), &w(0)));
+        assert_eq!(w(0).values.len(), rail.values.len());
+        for j in 0..4 {
+            assert!(!same(&w(j), &rail), "wheel {j} has the rail's profile");
+            for k in 0..j {
+                assert!(!same(&w(j), &w(k)), "wheels {j} and {k} alike");
+            }
+        }
+    }
+
     /// The filtered realisation (MODEL.md §10): without a filter the bits of
     /// [`Profile::realise`]; with the isotropic-disc filter (`a = 5.6 mm`, the empty car's
     /// patch) the profile's sample PSD (Welch in space) over the unfiltered one's, same seed,
