@@ -21,17 +21,18 @@ fn wheel_model() -> Model {
     {
         levels.push((*w, -3.0 * (i + 1) as f64));
     }
-    let mut m = Model::default();
-    m.wheel_roughness = Some(Spectrum::ThirdOctave {
-        bands: levels
-            .into_iter()
-            .map(|(wavelength_m, level_db)| ThirdOctaveBand {
-                wavelength_m,
-                level_db,
-            })
-            .collect(),
-    });
-    m
+    Model {
+        wheel_roughness: Some(Spectrum::ThirdOctave {
+            bands: levels
+                .into_iter()
+                .map(|(wavelength_m, level_db)| ThirdOctaveBand {
+                    wavelength_m,
+                    level_db,
+                })
+                .collect(),
+        }),
+        ..Model::default()
+    }
 }
 
 /// One speed and one load: the objective's peak with the wheel roughness equals the largest

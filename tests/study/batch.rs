@@ -152,3 +152,27 @@ fn shards_merge_to_one_run() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("missing"));
     let _ = std::fs::remove_dir_all(&base);
 }
+
+/// A count case's fingerprint changes with `[model.wheel_roughness]` (MODEL.md §10), so a
+/// resumed study does not reuse a case computed without it, and an absent key leaves the
+/// fingerprint (and the resolved model's JSON) as they were.
+#[test]
+fn wheel_roughness_changes_the_count_fingerprint() {
+    use sleeper_spacing::study::batch::Kind;
+    use sleeper_spacing::study::spec::parse_study;
+    let base = "name = \"x\"\n[search]\nsleepers = [80, 82]\n[[line_types]]\nname = \"a\"\n";
+    let wheel = "[model.wheel_roughness]\nkind = \"table\"\npoints = [\
+                 { n_cycles_per_m = 10.0, psd = 1e-10 }, { n_cycles_per_m = 100.0, psd = 1e-13 }]\n";
+    let fp = |text: &str| {
+        let s = parse_study(text).unwrap().resolve("x").unwrap();
+        let json = serde_json::to_string(&s.model).unwrap();
+        (Kind::Count { n: 81 }.fingerprint(&s, 0), json)
+    };
+    let (plain, plain_json) = fp(base);
+    let (with, with_json) = fp(&format!("{base}{wheel}"));
+    assert_ne!(plain, with);
+    assert!(!plain_json.contains("wheel_roughness"));
+    assert!(with_json.contains("wheel_roughness"));
+    let (again, _) = fp(base);
+    assert_eq!(plain, again);
+}
