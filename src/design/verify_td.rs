@@ -889,7 +889,7 @@ pub fn check_case(
     let load = model.load(&case.load)?.clone();
     let plan = Plan::new(&model, &cfg)?;
     check_fd_reference(&model, &plan, &load)?;
-    let res = plan.run_until(progress)?;
+    let res = plan.run_rail_until(progress)?;
     for (&f, &g) in res.frequencies_hz.iter().zip(&res.rail_psd) {
         crate::physics::coupled::finite_or_err(g, f, "time-domain rail PSD")?;
     }

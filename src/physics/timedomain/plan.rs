@@ -61,7 +61,8 @@ pub struct RunResult {
     pub frequencies_hz: Vec<f64>,
     /// Rail displacement PSD at the observation point on those bins, m²/Hz.
     pub rail_psd: Vec<f64>,
-    /// Contact-force PSD per wheel on those bins, N²/Hz: `contact_psd[wheel][bin]`.
+    /// Contact-force PSD per wheel on those bins, N²/Hz: `contact_psd[wheel][bin]` (empty
+    /// from [`Plan::run_rail_until`]).
     pub contact_psd: Vec<Vec<f64>>,
     /// Sleeper-passing lines k = 1, 2, 3.
     pub lines: Vec<Line>,
@@ -72,7 +73,7 @@ pub struct RunResult {
     /// The largest rail seat load over the sleepers, the analysed records and the
     /// realisations, N (`None` without supports).
     pub max_rail_seat_load_n: Option<f64>,
-    /// Histories of realisation 0.
+    /// Histories of realisation 0 (empty from [`Plan::run_rail_until`]).
     pub first: Histories,
 }
 
@@ -227,11 +228,20 @@ impl Plan {
         if c.start == Start::Static {
             sys.set_static()?;
         }
+        // the analysis reads the seat loads after the lead-in only
+        sys.record_seat_from(self.lead_in_steps);
         sys.run(self.dt, self.steps, c.record_energy)
     }
 
     /// Analyse one realisation's histories (after the lead-in).
     pub fn analyse(&self, h: &Histories) -> Analysis {
+        self.analyse_parts(h, true)
+    }
+
+    /// [`Plan::analyse`], with the contact forces' Welch estimates only when `contact`
+    /// (else `Analysis::contact` is empty; the lines, the rail estimate and the rest are the
+    /// same bits either way).
+    fn analyse_parts(&self, h: &Histories, contact: bool) -> Analysis {
         let fs = 1.0 / self.dt;
         let start = self.lead_in_steps.min(h.rail.len());
         let mut rail = Welch::new(self.segment, fs);
@@ -239,12 +249,17 @@ impl Plan {
         let f0 = self.config.speed_m_per_s / self.spacing_m;
         let t0 = start as f64 * self.dt;
         let mut lines = [0.0; 3];
-        let mut contact = Vec::with_capacity(h.contact.len());
-        for fj in &h.contact {
-            let mut w = Welch::new(self.segment, fs);
-            w.add(&fj[start..]);
-            contact.push(w);
-            let a = welch::harmonic_amplitudes(&fj[start..], t0, self.dt, f0);
+        let mut welch = Vec::with_capacity(h.contact.len());
+        let records: Vec<&[f64]> = h.contact.iter().map(|fj| &fj[start..]).collect();
+        if contact {
+            for r in &records {
+                let mut w = Welch::new(self.segment, fs);
+                w.add(r);
+                welch.push(w);
+            }
+        }
+        // one fit for every wheel (the same sampling times): each wheel's own bits
+        for a in welch::harmonic_amplitudes_of(&records, t0, self.dt, f0) {
             for (l, ai) in lines.iter_mut().zip(a) {
                 *l += ai / h.contact.len() as f64;
             }
@@ -256,7 +271,7 @@ impl Plan {
             .map(|s| s.iter().copied().fold(f64::NEG_INFINITY, f64::max));
         Analysis {
             rail,
-            contact,
+            contact: welch,
             lines,
             loss_steps: h.loss_steps.clone(),
             max_rail_seat_load_n,
@@ -277,6 +292,24 @@ impl Plan {
     /// [`Error::Cancelled`] (a realisation already under way finishes first). A run never
     /// told to stop gives the bits of [`Plan::run`].
     pub fn run_until(&self, progress: &(dyn Fn() -> ControlFlow<()> + Sync)) -> Result<RunResult> {
+        self.run_parts(progress, true)
+    }
+
+    /// [`Plan::run_until`] without the contact forces' PSD and the first realisation's
+    /// histories (`contact_psd` and `first` empty): what a study's time-domain check reads.
+    /// Every other field has the bits of [`Plan::run_until`].
+    pub fn run_rail_until(
+        &self,
+        progress: &(dyn Fn() -> ControlFlow<()> + Sync),
+    ) -> Result<RunResult> {
+        self.run_parts(progress, false)
+    }
+
+    fn run_parts(
+        &self,
+        progress: &(dyn Fn() -> ControlFlow<()> + Sync),
+        full: bool,
+    ) -> Result<RunResult> {
         let stopped = AtomicBool::new(false);
         let results: Vec<(Analysis, Option<Histories>)> = (0..self.config.realisations)
             .into_par_iter()
@@ -285,11 +318,11 @@ impl Plan {
                     return Err(Error::Cancelled);
                 }
                 let h = self.simulate(r)?;
-                let a = self.analyse(&h);
+                let a = self.analyse_parts(&h, full);
                 if progress().is_break() {
                     stopped.store(true, Ordering::Relaxed);
                 }
-                Ok((a, (r == 0).then_some(h)))
+                Ok((a, (full && r == 0).then_some(h)))
             })
             .collect::<Result<Vec<_>>>()?;
         if stopped.load(Ordering::Relaxed) {

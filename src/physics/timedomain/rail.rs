@@ -494,15 +494,32 @@ impl ModalRail {
     pub(crate) fn rows_at_sleepers(&self, y: &[f64], out: &mut [f64], scratch: &mut Vec<f64>) {
         let n = self.sleepers.len();
         let h = n.div_ceil(2);
+        if h == 0 {
+            return;
+        }
         scratch.clear();
         scratch.resize(2 * h, 0.0);
         let (even, odd) = scratch.split_at_mut(h);
-        for (b, &yb) in y.iter().enumerate().take(self.nrows) {
-            let row = &self.half_rows[b * h..(b + 1) * h];
-            let acc = if b % 2 == 0 { &mut *even } else { &mut *odd };
-            for (a, &p) in acc.iter_mut().zip(row) {
-                *a += yb * p;
-            }
+        // Sleepers in blocks held in registers over all rows (one load per product instead
+        // of a load and a store of the sums as well); each sum still adds the rows in
+        // order, from 0, so the bits are those of the row-by-row loop (unit test).
+        let rows = self.nrows.min(y.len());
+        let mut i0 = 0;
+        while h - i0 >= 16 {
+            seat_block::<16>(&self.half_rows, h, rows, y, i0, even, odd);
+            i0 += 16;
+        }
+        if h - i0 >= 8 {
+            seat_block::<8>(&self.half_rows, h, rows, y, i0, even, odd);
+            i0 += 8;
+        }
+        if h - i0 >= 4 {
+            seat_block::<4>(&self.half_rows, h, rows, y, i0, even, odd);
+            i0 += 4;
+        }
+        while i0 < h {
+            seat_block::<1>(&self.half_rows, h, rows, y, i0, even, odd);
+            i0 += 1;
         }
         for i in 0..n / 2 {
             out[i] = even[i] + odd[i];
@@ -529,6 +546,39 @@ impl ModalRail {
             *o += s * scratch[b];
         }
     }
+}
+
+/// Sleepers `i0..i0 + B` of [`ModalRail::rows_at_sleepers`]: the sums of the even rows
+/// (`b` = 0, 2, …) into `even`, of the odd rows into `odd`, each from 0 in row order, over the
+/// first `rows` rows of `half_rows` (`⌈N/2⌉ = h` values a row) with the coordinates `y`.
+#[inline(always)]
+fn seat_block<const B: usize>(
+    half_rows: &[f64],
+    h: usize,
+    rows: usize,
+    y: &[f64],
+    i0: usize,
+    even: &mut [f64],
+    odd: &mut [f64],
+) {
+    let mut e = [0.0f64; B];
+    let mut o = [0.0f64; B];
+    let mut it = half_rows.chunks_exact(h).zip(y).take(rows);
+    while let Some((re, &ye)) = it.next() {
+        let re = &re[i0..i0 + B];
+        for k in 0..B {
+            e[k] += ye * re[k];
+        }
+        let Some((ro, &yo)) = it.next() else {
+            break;
+        };
+        let ro = &ro[i0..i0 + B];
+        for k in 0..B {
+            o[k] += yo * ro[k];
+        }
+    }
+    even[i0..i0 + B].copy_from_slice(&e);
+    odd[i0..i0 + B].copy_from_slice(&o);
 }
 
 /// `out[k] = c·sin((k+1)θ)`, k = 0..len, by the Chebyshev recurrence with stride 4
@@ -697,6 +747,64 @@ mod tests {
     /// The base-row path of the regular layout (`Φ_sᵀΦ_s` diagonal, the seat loads by the
     /// mirror symmetry) equals the plain fold through the `N × N` products, for odd and even
     /// `N` and for fewer modes than sleepers.
+    /// The row-by-row form of [`ModalRail::rows_at_sleepers`] (the sums loaded and stored
+    /// per row), the reference of the blocked one.
+    fn rows_at_sleepers_rowwise(r: &ModalRail, y: &[f64], out: &mut [f64]) {
+        let n = r.sleepers.len();
+        let h = n.div_ceil(2);
+        let mut even = vec![0.0; h];
+        let mut odd = vec![0.0; h];
+        for (b, &yb) in y.iter().enumerate().take(r.nrows) {
+            let row = &r.half_rows[b * h..(b + 1) * h];
+            let acc = if b % 2 == 0 { &mut even } else { &mut odd };
+            for (a, &p) in acc.iter_mut().zip(row) {
+                *a += yb * p;
+            }
+        }
+        for i in 0..n / 2 {
+            out[i] = even[i] + odd[i];
+            out[n - 1 - i] = even[i] - odd[i];
+        }
+        if n % 2 == 1 {
+            out[h - 1] = even[h - 1] + odd[h - 1];
+        }
+    }
+
+    /// The blocked seat loads give the bits of the row-by-row loop, for counts whose half
+    /// `⌈N/2⌉` uses every block width (16, 8, 4, 1) and for even and odd row counts.
+    #[test]
+    fn blocked_seat_loads_are_the_rowwise_bits() {
+        let l = 30.0;
+        for (n, m) in [
+            (1, 3),
+            (2, 5),
+            (7, 21),
+            (20, 61),
+            (57, 171),
+            (91, 273),
+            (92, 270),
+        ] {
+            let xs: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) * l / n as f64).collect();
+            let sup = SupportDynamics {
+                pad_stiffness_n_per_m: 5e7,
+                pad_damping_n_s_per_m: 0.0,
+                layer: None,
+            };
+            let r = ModalRail::new(l, 5e6, 60.0, m, xs, Some(sup)).unwrap();
+            assert!(r.diagonal().is_some(), "regular layout");
+            let y: Vec<f64> = (0..r.base_rows())
+                .map(|b| ((b * 7919 % 101) as f64 - 50.0) * 1.37e-5 + 1e-9 * b as f64)
+                .collect();
+            let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+            r.rows_at_sleepers(&y, &mut a, &mut Vec::new());
+            rows_at_sleepers_rowwise(&r, &y, &mut b);
+            assert!(b.iter().any(|v| *v != 0.0), "N={n}");
+            for i in 0..n {
+                assert_eq!(a[i].to_bits(), b[i].to_bits(), "N={n} M={m} i={i}");
+            }
+        }
+    }
+
     #[test]
     fn base_row_path_is_the_plain_product() {
         let l = 12.0;

@@ -120,7 +120,8 @@ pub struct Histories {
     /// Kinetic energy, J, if recorded.
     pub kinetic: Vec<f64>,
     /// The largest rail seat load over the sleepers at each step, N (the upward force of the
-    /// pads on the rail, static load included; empty without supports).
+    /// pads on the rail, static load included; empty without supports). `−∞` at the steps
+    /// before the first one asked for (a plan's lead-in, which no analysis reads).
     pub seat: Vec<f64>,
 }
 
@@ -151,6 +152,11 @@ pub(super) struct System<'a> {
     tmp: Vec<f64>,
     scratch: Vec<f64>,
     g: Vec<f64>,
+    /// The first step whose rail seat loads are recorded ([`System::record_seat_from`]).
+    seat_from: usize,
+    /// Whether this step's seat loads are needed: on the regular layout with pads on rigid
+    /// ground they are computed only for the record.
+    seat_now: bool,
     /// Base-row coordinates of the pad extensions and their forces (regular layout).
     y: Vec<f64>,
     fb: Vec<f64>,
@@ -221,6 +227,8 @@ impl<'a> System<'a> {
             tmp: vec![0.0; m],
             scratch: Vec::with_capacity(m),
             g: vec![0.0; rail.sleeper_count()],
+            seat_from: 0,
+            seat_now: true,
             y: vec![0.0; rail.base_rows()],
             fb: vec![0.0; rail.base_rows()],
             phi,
@@ -230,6 +238,11 @@ impl<'a> System<'a> {
             w_at: vec![0.0; np],
             delta: vec![0.0; np],
         }
+    }
+
+    /// Record the rail seat loads from step `n` on (`−∞` before it); the default is 0.
+    pub(super) fn record_seat_from(&mut self, n: usize) {
+        self.seat_from = n;
     }
 
     pub(super) fn point_x(&self, j: usize, t: f64) -> f64 {
@@ -400,9 +413,11 @@ impl<'a> System<'a> {
         let (kp, cp) = (sup.pad_stiffness_n_per_m, sup.pad_damping_n_s_per_m);
         if let (None, Some(d)) = (sup.layer, rail.diagonal()) {
             rail.fold_combination(kp, &self.q, cp, &self.qd, &mut self.y);
-            rail.rows_at_sleepers(&self.y, &mut self.g, &mut self.scratch);
-            for g in self.g.iter_mut() {
-                *g = -*g;
+            if self.seat_now {
+                rail.rows_at_sleepers(&self.y, &mut self.g, &mut self.scratch);
+                for g in self.g.iter_mut() {
+                    *g = -*g;
+                }
             }
             for ((f, &y), &db) in self.fb.iter_mut().zip(&self.y).zip(d) {
                 *f = -(db * y);
@@ -583,10 +598,12 @@ crate::numerics::lanes::widest! {
                 0
             }),
         };
+        sys.seat_now = sys.seat_from == 0;
         sys.accelerate(0.0);
         for n in 0..=steps {
             let t = n as f64 * dt;
             if n > 0 {
+                sys.seat_now = n >= sys.seat_from;
                 sys.step(dt, n == 1);
                 sys.accelerate(t);
             }
@@ -603,8 +620,11 @@ crate::numerics::lanes::widest! {
             }
             if sys.rail.support.is_some() {
                 // after accelerate, g holds the pads' upward forces on the rail
-                h.seat
-                    .push(sys.g.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+                h.seat.push(if sys.seat_now {
+                    sys.g.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                } else {
+                    f64::NEG_INFINITY
+                });
             }
             if record_energy {
                 let (e, k) = sys.energy();

@@ -132,9 +132,74 @@ pub fn harmonic_amplitudes(x: &[f64], t0: f64, dt: f64, f0: f64) -> [f64; 3] {
     }
 }
 
+/// [`harmonic_amplitudes`] of several series sampled at the same times (the contact forces
+/// of the wheels): the sines and cosines and the normal matrix are formed once for all of
+/// them, so each series gets the bits of its own fit (unit test). Series of different
+/// lengths are fitted one by one.
+pub fn harmonic_amplitudes_of(xs: &[&[f64]], t0: f64, dt: f64, f0: f64) -> Vec<[f64; 3]> {
+    let Some(len) = xs.first().map(|x| x.len()) else {
+        return Vec::new();
+    };
+    if xs.iter().any(|x| x.len() != len) {
+        return xs
+            .iter()
+            .map(|x| harmonic_amplitudes(x, t0, dt, f0))
+            .collect();
+    }
+    let mut ata = SMatrix::<f64, 7, 7>::zeros();
+    let mut atb = vec![SVector::<f64, 7>::zeros(); xs.len()];
+    for i in 0..len {
+        let th = 2.0 * std::f64::consts::PI * f0 * (t0 + i as f64 * dt);
+        let (s1, c1) = th.sin_cos();
+        let (s2, c2) = (2.0 * s1 * c1, c1 * c1 - s1 * s1);
+        let (s3, c3) = (s2 * c1 + c2 * s1, c2 * c1 - s2 * s1);
+        let row = SVector::<f64, 7>::from([1.0, c1, s1, c2, s2, c3, s3]);
+        ata += row * row.transpose();
+        for (b, x) in atb.iter_mut().zip(xs) {
+            *b += row * x[i];
+        }
+    }
+    let lu = ata.lu();
+    atb.iter()
+        .map(|b| match lu.solve(b) {
+            Some(c) => [c[1].hypot(c[2]), c[3].hypot(c[4]), c[5].hypot(c[6])],
+            None => [f64::NAN; 3],
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The shared fit of several series gives each series the bits of its own fit.
+    #[test]
+    fn shared_harmonic_fit_is_each_series_fit() {
+        let (dt, f0, t0) = (1e-4, 37.3, 0.013);
+        let series: Vec<Vec<f64>> = (0..4)
+            .map(|j| {
+                (0..5000)
+                    .map(|i| {
+                        let t = t0 + i as f64 * dt;
+                        let w = 2.0 * std::f64::consts::PI * f0 * t;
+                        1e4 + (j as f64 + 1.0) * (w.cos() + 0.3 * (2.0 * w).sin())
+                            + 0.01 * ((i * (j + 3)) % 17) as f64
+                    })
+                    .collect()
+            })
+            .collect();
+        let refs: Vec<&[f64]> = series.iter().map(|x| x.as_slice()).collect();
+        let shared = harmonic_amplitudes_of(&refs, t0, dt, f0);
+        assert_eq!(shared.len(), 4);
+        for (x, a) in series.iter().zip(&shared) {
+            let own = harmonic_amplitudes(x, t0, dt, f0);
+            assert!(
+                a.iter().zip(&own).all(|(p, q)| p.to_bits() == q.to_bits()),
+                "{a:?} {own:?}"
+            );
+        }
+        assert!((shared[1][0] - 2.0).abs() < 0.01, "{:?}", shared[1]);
+    }
 
     /// ∫G df equals the variance of white noise and a sine's power sits at its frequency.
     #[test]
