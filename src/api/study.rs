@@ -8,7 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::api::checks::{invalid, text_error, with_threads};
-use crate::error::{Error, InvalidInput, Result};
+use crate::error::{Error, Result};
 use crate::study::batch::{Progress, Renderer, RunSummary, Shard};
 use crate::study::spec::{ResolvedStudy, StudyError, StudySpec};
 
@@ -31,25 +31,14 @@ pub fn parse_study(text: &str, label: &str) -> Result<StudySpec> {
 }
 
 /// Parse, resolve (`name` when the study names itself none) and check a study for a batch
-/// run: its decay geometry and its structural settings; a refusal is named by `label`.
+/// run: its decay geometry, its structural settings and its noise bands; a refusal is named
+/// by `label`.
 pub fn resolve(text: &str, name: &str, label: &str) -> Result<ResolvedStudy> {
     crate::study::spec::parse_study(text)
-        .and_then(|spec| match spec.noise {
-            // `[noise]` acts in `sleeper noise` only: a report would not show it
-            Some(_) => Err(StudyError::Invalid(
-                InvalidInput::new(
-                    "noise",
-                    "is read by `sleeper noise` only: `run` has no noise section yet (drop the \
-                     table from a study to run, or run `sleeper noise --study`)",
-                    "a [noise] table",
-                )
-                .into(),
-            )),
-            None => Ok(spec),
-        })
         .and_then(|spec| spec.resolve(name))
         .and_then(|r| r.check_decay_geometry().map(|()| r))
         .and_then(|r| r.check_structure().map(|()| r))
+        .and_then(|r| r.check_noise().map(|()| r))
         .map_err(|e| study_error(label, &e))
 }
 

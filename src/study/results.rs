@@ -206,6 +206,68 @@ pub struct LineResult {
     /// not part of the JSON.
     #[serde(skip)]
     pub pattern_verdicts: Vec<PatternVerdict>,
+    /// With `[noise]`: the noise section (the sound power of the top counts and of the
+    /// pattern winners, with what the analysis concludes); absent from the JSON otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise: Option<NoiseSection>,
+}
+
+/// The noise section of one line type (`[noise]`, MODEL.md §10).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NoiseSection {
+    /// The top counts of the ranking (`[search] top`), in rank order, each at the worst
+    /// A-weighted case of the line type's envelope.
+    pub cases: Vec<NoiseCase>,
+    /// With `[[search.pattern]]`: the regular layout and each pattern winner, in
+    /// [`LineResult::patterns`] order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub patterns: Vec<PatternNoise>,
+    /// Does ranking the top counts by dB(A) keep the objective's order
+    /// ([`crate::study::analysis::noise_ranking_note`]).
+    pub ranking_note: String,
+    /// The pattern winners' dB(A) gains against their peak and band-rms gains, and whether
+    /// they are worth laying for noise ([`crate::study::analysis::pattern_noise_note`]);
+    /// empty without patterns.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub pattern_note: String,
+}
+
+/// The track's sound power of one design (MODEL.md §10) at the worst A-weighted case of a
+/// line type's envelope: the case and its one-third-octave spectrum.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NoiseCase {
+    pub sleepers: usize,
+    /// Worst case: speed, km/h; load case; the car's centre along the rail, m; the fleet car
+    /// (`None`: the model's own vehicle).
+    pub speed_kmh: f64,
+    pub load: String,
+    pub position_m: f64,
+    pub vehicle: Option<String>,
+    /// The bands and the A-weighted total, dB(A) re 1 pW.
+    pub spectrum: crate::design::noise::NoiseSpectrum,
+}
+
+/// A finished noise case as cached on disk (`<out>/<study>/cases/<line type>/noise/<N>.json`
+/// or `noise/pattern-<family>-<N>.json`), with the fingerprint of what it depends on
+/// ([`crate::study::batch::Kind::Noise`], [`crate::study::batch::Kind::PatternNoise`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NoiseCaseFile {
+    pub fingerprint: String,
+    pub line_type: String,
+    pub case: NoiseCase,
+}
+
+/// The sound power of a pattern winner against the regular layout of the same count, each at
+/// the worst A-weighted case of the envelope.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PatternNoise {
+    /// The pattern family's label (`alternating`, `cell:4`, …).
+    pub family: String,
+    pub sleepers: usize,
+    pub uniform: NoiseCase,
+    pub pattern: NoiseCase,
+    /// `uniform − pattern` A-weighted totals, dB (positive: the pattern quieter).
+    pub gain_dba: f64,
 }
 
 /// The verdicts on one pattern case: does the independent check confirm the search's gain,

@@ -9,15 +9,21 @@
 //! - `structure.rs`: the structural checks per count;
 //! - `time_domain.rs`: the time-domain check's cases and summary;
 //! - `patterns.rs`: the pattern searches' cases and results;
+//! - `noise.rs`: the noise section's cases and verdicts (`[noise]`);
 //! - `checks.rs`: the computed checks as one value, attached once.
 
 mod checks;
+mod noise;
 mod patterns;
 mod recommend;
 mod structure;
 mod time_domain;
 
 pub use checks::{attach_checks, Checks};
+pub use noise::{
+    attach_noise, noise_cases, noise_ranking_note, pattern_noise_cases, pattern_noise_note,
+    NOTICEABLE_DB,
+};
 pub use patterns::{pattern_cases, pattern_time_domain_cases, pattern_verdict};
 pub use recommend::range_edges;
 pub use time_domain::{moving_car_note, time_domain_cases};
@@ -84,6 +90,7 @@ pub fn finish(s: &ResolvedStudy, cases: Vec<Vec<CaseResult>>) -> Result<StudyRes
                 no_recommendation,
                 pattern_time_domain: Vec::new(),
                 pattern_verdicts: Vec::new(),
+                noise: None,
             })
         })
         .collect::<Result<Vec<_>>>()?;

@@ -65,8 +65,8 @@ pub fn finish_and_write(
 }
 
 /// Every check the ranking asks for: the time-domain check of the ranking, the pattern
-/// searches, and the moving car on the pattern winners (which reuses the ranking's own
-/// time-domain check of a count when it has one).
+/// searches, the moving car on the pattern winners (which reuses the ranking's own
+/// time-domain check of a count when it has one) and the noise cases.
 fn run_checks(
     store: &Store,
     results: &StudyResults,
@@ -83,10 +83,13 @@ fn run_checks(
         progress,
         study_index,
     )?;
+    let (noise, pattern_noise) = super::noise::noise_checks(store, results, &patterns, progress)?;
     Ok(Checks {
         time_domain,
         patterns,
         pattern_time_domain,
+        noise,
+        pattern_noise,
     })
 }
 

@@ -18,11 +18,13 @@
 //! - `store.rs`: the one store of every cached case kind (fingerprint, path, load, save);
 //! - `cases.rs`: computing the count cases, `[search] extend`'s widening;
 //! - `checks.rs`: finishing a study (ranking → checks → attach → render → write);
+//! - `noise.rs`: the noise cases of a finished study (`[noise]`);
 //! - `files.rs`: output targets and atomic writes.
 
 mod cases;
 mod checks;
 mod files;
+mod noise;
 mod store;
 
 pub use cases::{compute_case, widen, Widened, EXTEND_STEP};
@@ -30,7 +32,7 @@ pub use checks::finish_and_write;
 pub use files::{check_output_dir, output_target, write_atomic, OutputTarget};
 pub use store::{
     case_json, find_case, gather, study_dir, Cached, Found, FoundCase, Kind, Store,
-    PATTERN_CASE_VERSION, TIME_DOMAIN_METHOD,
+    NOISE_CASE_VERSION, PATTERN_CASE_VERSION, TIME_DOMAIN_METHOD,
 };
 
 use std::collections::BTreeMap;

@@ -1,6 +1,7 @@
 //! The store of cached case files: one fingerprint, path, load and save code path for every
 //! kind of case a study computes ([`Kind`]: a count, the moving car at a count, a pattern
-//! search, the moving car on a pattern winner).
+//! search, the moving car on a pattern winner, the sound power of a count or of a pattern
+//! winner).
 //!
 //! Every file lives under `<out>/<study>/cases/<line type>/`, is pretty JSON with a final
 //! newline, and carries the fingerprint of what it depends on; a file is reused only when
@@ -16,7 +17,7 @@ use serde::Serialize;
 use crate::design::pattern::PatternSpec;
 use crate::design::verify_td::TimeDomainCase;
 use crate::error::Result;
-use crate::study::results::{CaseResult, PatternCaseFile, TimeDomainCaseFile};
+use crate::study::results::{CaseResult, NoiseCaseFile, PatternCaseFile, TimeDomainCaseFile};
 use crate::study::spec::{fnv1a_hex, ResolvedStudy};
 
 use super::files::write_atomic;
@@ -34,6 +35,10 @@ pub const TIME_DOMAIN_METHOD: u32 = 3;
 /// positions for both layouts; 3 = the search under the tolerance samples by default
 /// (`search_under`), with the nominal search beside it.
 pub const PATTERN_CASE_VERSION: u32 = 3;
+
+/// What a noise case computes, raised when that changes so that a resumed run does not
+/// reuse a case file of the former computation.
+pub const NOISE_CASE_VERSION: u32 = 1;
 
 /// A kind of cached case of one line type, with what its file name and fingerprint need.
 #[derive(Debug, Clone, Copy)]
@@ -60,6 +65,19 @@ pub enum Kind<'a> {
         case: &'a TimeDomainCase,
         positions_m: &'a [f64],
     },
+    /// The sound power of a count at the worst A-weighted case of the envelope
+    /// ([`NoiseCaseFile`], `[noise]`): `noise/<N>.json`. Fingerprint: the model, the count,
+    /// the noise settings, the line type's envelope and [`NOISE_CASE_VERSION`] (not the line
+    /// type's name: line types of one envelope share the case).
+    Noise { n: usize },
+    /// The sound power of a pattern winner ([`NoiseCaseFile`]):
+    /// `noise/pattern-<family>-<N>.json`. Fingerprint: the regular count's noise fingerprint
+    /// and the winner's sleeper positions (their bits).
+    PatternNoise {
+        spec: &'a PatternSpec,
+        n: usize,
+        positions_m: &'a [f64],
+    },
 }
 
 impl Kind<'_> {
@@ -79,6 +97,10 @@ impl Kind<'_> {
                 label(spec),
                 case.sleepers
             )),
+            Kind::Noise { n } => Path::new("noise").join(format!("{n:06}.json")),
+            Kind::PatternNoise { spec, n, .. } => {
+                Path::new("noise").join(format!("pattern-{}-{n}.json", label(spec)))
+            }
         }
     }
 
@@ -117,6 +139,15 @@ impl Kind<'_> {
                 let bits: Vec<u64> = positions_m.iter().map(|x| x.to_bits()).collect();
                 serde_json::to_string(&(regular, bits))
             }
+            Kind::Noise { n } => {
+                let env = &s.line_types[line].envelope;
+                serde_json::to_string(&(&s.model, n, &s.noise, env, NOISE_CASE_VERSION))
+            }
+            Kind::PatternNoise { n, positions_m, .. } => {
+                let regular = Kind::Noise { n: *n }.fingerprint(s, line);
+                let bits: Vec<u64> = positions_m.iter().map(|x| x.to_bits()).collect();
+                serde_json::to_string(&(regular, bits))
+            }
         };
         fnv1a_hex(&json.unwrap_or_default())
     }
@@ -134,6 +165,12 @@ impl Cached for CaseResult {
 }
 
 impl Cached for TimeDomainCaseFile {
+    fn fingerprint(&self) -> &str {
+        &self.fingerprint
+    }
+}
+
+impl Cached for NoiseCaseFile {
     fn fingerprint(&self) -> &str {
         &self.fingerprint
     }

@@ -372,6 +372,7 @@ decay should go with a lower response.\n",
         time_domain_section(s, l, unit);
     }
     crate::study::report::patterns::section(s, l, unit);
+    crate::study::report::noise::section(s, l);
     figure_links(s, l, &loads);
 }
 

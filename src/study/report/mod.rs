@@ -8,6 +8,7 @@ pub mod csv;
 pub mod export;
 pub mod figures;
 pub mod markdown;
+pub mod noise;
 pub mod patterns;
 pub mod plot;
 pub mod tables;
@@ -52,6 +53,24 @@ pub fn render(r: &StudyResults) -> Result<BTreeMap<PathBuf, Vec<u8>>> {
         }
         for (path, csv) in patterns::tables(l) {
             files.insert(PathBuf::from(path), csv.into_bytes());
+        }
+        if let Some(csv) = noise::noise_csv(l) {
+            files.insert(
+                PathBuf::from(format!("tables/{n}_noise.csv")),
+                csv.into_bytes(),
+            );
+        }
+        if let Some(csv) = noise::pattern_noise_csv(l) {
+            files.insert(
+                PathBuf::from(format!("tables/{n}_pattern_noise.csv")),
+                csv.into_bytes(),
+            );
+        }
+        if let Some(svg) = noise::noise_figure(l) {
+            files.insert(
+                PathBuf::from(format!("figures/{n}_noise.svg")),
+                svg.into_bytes(),
+            );
         }
     }
     if let Some(csv) = time_domain_csv(r) {

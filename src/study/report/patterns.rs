@@ -261,6 +261,7 @@ fn robust_table(s: &mut String, l: &LineResult) {
 /// What the gain buys: other statistics of the same response and the decay rate.
 fn other_statistics_table(s: &mut String, l: &LineResult) {
     let e_ = &l.line.envelope;
+    let noise = l.noise.as_ref();
     let _ = writeln!(
         s,
         "What the gain buys — the same layouts and positions, nominal, other statistics of the \
@@ -271,13 +272,30 @@ objective's band; the pattern's excitation averaged over one cell):\n",
     );
     let _ = writeln!(
         s,
-        "| N | family | peak-objective gain (dB) | band rms uniform / pattern (m) | band rms gain (dB) | ⅓-octave max uniform / pattern (m²) | ⅓-octave gain (dB) | EN 15461 uniform / pattern (dB/m) |"
+        "| N | family | peak-objective gain (dB) | band rms uniform / pattern (m) | band rms gain (dB) | ⅓-octave max uniform / pattern (m²) | ⅓-octave gain (dB) | EN 15461 uniform / pattern (dB/m) |{}",
+        if noise.is_some() {
+            " sound power uniform / pattern (dB(A)) | dB(A) gain |"
+        } else {
+            ""
+        }
     );
-    let _ = writeln!(s, "|---:|---|---:|---|---:|---|---:|---|");
-    for c in &l.patterns {
+    let _ = writeln!(
+        s,
+        "|---:|---|---:|---|---:|---|---:|---|{}",
+        if noise.is_some() { "---|---:|" } else { "" }
+    );
+    for (pi, c) in l.patterns.iter().enumerate() {
+        let last = match noise.map(|sec| sec.patterns.get(pi)) {
+            Some(Some(p)) => format!(
+                " {:.1} / {:.1} | {:.1} |",
+                p.uniform.spectrum.total_lwa_db, p.pattern.spectrum.total_lwa_db, p.gain_dba
+            ),
+            Some(None) => " – | – |".to_string(),
+            None => String::new(),
+        };
         let _ = writeln!(
             s,
-            "| {} | `{}` | {:.2} | {} / {} | {:.2} | {} / {} | {:.2} | {:.2} / {:.2} |",
+            "| {} | `{}` | {:.2} | {} / {} | {:.2} | {} / {} | {:.2} | {:.2} / {:.2} |{last}",
             c.result.sleepers,
             c.result.family.label(),
             c.gain_db,
@@ -292,6 +310,13 @@ objective's band; the pattern's excitation averaged over one cell):\n",
         );
     }
     let _ = writeln!(s);
+    if let Some(sec) = noise.filter(|sec| !sec.pattern_note.is_empty()) {
+        let _ = writeln!(
+            s,
+            "Sound power (one rail and its sleepers, each layout at its worst A-weighted case, nominal, `[noise]`): {}\n",
+            sec.pattern_note
+        );
+    }
 }
 
 /// One line per case: the layout's variables, the bays at mid-rail, the search settings,

@@ -51,8 +51,8 @@ pub struct StudySpec {
     pub structure: Option<toml::Table>,
     /// Rolling noise (`[noise]`, MODEL.md §10): the rail's radiation ratio and radiating
     /// width, the band, the sleeper's radiating area and ratio
-    /// ([`crate::physics::noise::NoiseSettings`]). Read by `sleeper noise`; `sleeper run`
-    /// refuses it (the report has no noise section yet). Default none.
+    /// ([`crate::physics::noise::NoiseSettings`]). Read by `sleeper noise`, and by `sleeper run`
+    /// for the report's noise section. Default none.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub noise: Option<toml::Table>,
 }

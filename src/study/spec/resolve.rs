@@ -55,6 +55,7 @@ impl StudySpec {
             verify_time_domain: self.verify.time_domain.clone(),
             patterns: self.search.pattern.clone(),
             extend_max,
+            noise: self.noise_settings()?,
         })
     }
 

@@ -60,6 +60,10 @@ pub struct ResolvedStudy {
     /// best count lies at an edge; absent (no widening) without `extend = true`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub extend_max: Option<usize>,
+    /// `[noise]` (MODEL.md §10), checked: the report's noise section per line type; absent
+    /// from the JSON without the table, so studies without it keep their files byte for byte.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise: Option<crate::physics::noise::NoiseSettings>,
 }
 
 /// The counts `[search] extend` may reach from `counts` (contiguous, in order): `extend`
@@ -140,6 +144,26 @@ impl ResolvedStudy {
                     "rail.ends = \"periodic\"",
                 )));
             }
+        }
+        Ok(())
+    }
+
+    /// The noise section's bands of every line type (`[noise] band_hz`, else the line type's
+    /// envelope band), checked against the model's rail before any case runs
+    /// ([`crate::design::noise::noise_bands`]): the refusal names the key the band came from.
+    pub fn check_noise(&self) -> Result<(), StudyError> {
+        let Some(n) = &self.noise else {
+            return Ok(());
+        };
+        for (i, l) in self.line_types.iter().enumerate() {
+            let (band, field) = match n.band_hz {
+                Some(b) => (b, "noise.band_hz".to_string()),
+                None => (
+                    l.envelope.band_hz,
+                    format!("line_types[{i}].envelope.band_hz"),
+                ),
+            };
+            crate::design::noise::noise_bands(&self.model, band, &field).map_err(inv)?;
         }
         Ok(())
     }
