@@ -8,6 +8,7 @@ mod common;
 mod batch;
 mod csv_tables;
 mod extend;
+mod noise_report;
 mod outputs;
 mod plot;
 mod report_model;

@@ -1,0 +1,211 @@
+//! The report's noise section (`[noise]`, MODEL.md §10) end to end: its numbers are those of
+//! `sleeper noise` run by hand at the worst case it names, and that case is the loudest of the
+//! envelope; every `[noise]` key reaches it; it is absent without `[noise]`; a resumed study
+//! reuses its cases (shared between line types of one envelope); bad keys are refused by
+//! `run` before anything is written.
+
+use crate::common::{read_results, run_study, scratch, sleeper, tree};
+
+use std::path::Path;
+
+/// Two line types of one envelope (their noise cases are shared), two counts, every count in
+/// the top; `[noise]` with every key that acts on a support without a sleeper mass set to
+/// something other than its default. The smallest study that shows a ranking and a worst
+/// case over two speeds and two loads.
+const STUDY: &str = r#"
+name = "noise-check"
+[envelope]
+speeds_kmh = [60, 80]
+loads = ["AW0", "AW3"]
+certify = 0
+refine = false
+[search]
+sleepers = [90, 91]
+top = 2
+[[line_types]]
+name = "a"
+description = "test line"
+[[line_types]]
+name = "b"
+description = "test line, same envelope"
+[figures]
+sleepers = [91]
+[noise]
+band_hz = [630, 1600]
+rail_radiating_width_m = 0.2
+rail_radiation_ratio = [[500, 0.5], [1000, 1.0], [2000, 1.5]]
+points_per_wavelength = 8
+"#;
+
+/// `STUDY` without its `[noise]` table.
+fn without_noise() -> String {
+    STUDY[..STUDY.find("[noise]").unwrap()].to_string()
+}
+
+fn csv_rows(text: &str) -> Vec<Vec<String>> {
+    text.lines()
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect()
+}
+
+/// `sleeper noise` at a case, with the study file: its CSV rows without the header.
+fn noise_by_hand(study: &Path, n: &str, speed: &str, load: &str) -> Vec<Vec<String>> {
+    let s = study.to_str().unwrap();
+    let (code, out, err) = sleeper(&[
+        "noise",
+        "--sleepers",
+        n,
+        "--speed",
+        speed,
+        "--load",
+        load,
+        "--study",
+        s,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    csv_rows(&out)[1..].to_vec()
+}
+
+/// The section's table equals `sleeper noise` at the worst case it names, field for field
+/// (the same formatting of the same numbers, so bit for bit), for both counts; that case's
+/// A-weighted total is the largest over the envelope's speeds × loads (each also run by
+/// hand); the section is in report.md and results.json; the keys act (the radiation table's
+/// σ is in the table, the band has the five bands 630–1600 Hz). A rerun reuses every case,
+/// and a removed noise case comes back with the same bytes; an edited one is read, not
+/// recomputed.
+#[test]
+fn section_equals_sleeper_noise_and_resumes() {
+    let base = scratch("noise_report", "equal");
+    let study = base.join("study.toml");
+    std::fs::write(&study, STUDY).unwrap();
+    let out = base.join("out");
+    run_study(&study, &out, &[]);
+    let sd = out.join("noise-check");
+    let table = std::fs::read_to_string(sd.join("tables/a_noise.csv")).unwrap();
+    let rows = csv_rows(&table);
+    let head = &rows[0];
+    assert_eq!(
+        head[..6].join(","),
+        sleeper_spacing::study::report::noise::NOISE_TABLE_HEAD
+    );
+    let n_head = sleeper_spacing::study::report::commands::csv::NOISE_HEADER;
+    assert_eq!(head[6..16].join(","), n_head);
+    assert_eq!(head[16], "a_weighting_db");
+    let body = &rows[1..];
+    assert_eq!(body.len(), 2 * 5, "two counts × five bands");
+    let bands: Vec<&str> = body[..5].iter().map(|r| r[6].as_str()).collect();
+    assert_eq!(bands, ["630", "800", "1000", "1250", "1600"]);
+    for count in body.chunks(5) {
+        let (n, speed, load) = (&count[0][1], &count[0][2], &count[0][3]);
+        let hand = noise_by_hand(&study, n, speed, load);
+        for (r, h) in count.iter().zip(&hand) {
+            assert_eq!(r[6..16], h[..], "N = {n} at {speed} km/h, {load}");
+        }
+        // the worst case: no other speed and load of the envelope is louder
+        let worst: f64 = count[0][15].parse().unwrap();
+        for v in ["60", "80"] {
+            for l in ["AW0", "AW3"] {
+                let other: f64 = noise_by_hand(&study, n, v, l)[0][9].parse().unwrap();
+                assert!(other <= worst, "N = {n}: {v} km/h {l} {other} > {worst}");
+            }
+        }
+        // the radiation table acts: σ at 1000 Hz is its value 1.0 (log-log between pairs)
+        let s1000: f64 = count[2][10].parse().unwrap();
+        assert!((s1000 - 1.0).abs() < 1e-12, "σ(1000) = {s1000}");
+    }
+    let md = std::fs::read_to_string(sd.join("report.md")).unwrap();
+    assert_eq!(md.matches("### Rolling noise from the track").count(), 2);
+    assert!(sd.join("figures/a_noise.svg").is_file());
+    let r = read_results(&sd);
+    let sec = r.lines[0].noise.as_ref().expect("noise section");
+    let ranked: Vec<usize> = r.lines[0]
+        .sweep
+        .ranked()
+        .iter()
+        .map(|w| w.sleepers)
+        .collect();
+    let noise_counts: Vec<usize> = sec.cases.iter().map(|c| c.sleepers).collect();
+    assert_eq!(noise_counts, ranked, "the top counts in rank order");
+    // both line types share one envelope: their case files hold the same case
+    let case = |l: &str| std::fs::read_to_string(sd.join(format!("cases/{l}/noise/000091.json")));
+    let (ca, cb) = (case("a").unwrap(), case("b").unwrap());
+    assert_eq!(
+        ca.replace("\"line_type\": \"a\"", "\"line_type\": \"b\""),
+        cb
+    );
+
+    // a rerun reuses every case: same bytes
+    let first = tree(&sd);
+    let again = run_study(&study, &out, &[]);
+    assert!(again.contains("0 computed"), "{again}");
+    assert_eq!(tree(&sd), first);
+    // a removed noise case is computed again, to the same bytes
+    let p = sd.join("cases/a/noise/000090.json");
+    std::fs::remove_file(&p).unwrap();
+    run_study(&study, &out, &[]);
+    assert_eq!(tree(&sd), first);
+    // an edited case (its fingerprint kept) is read, not computed: the report shows it
+    let edited = ca.replacen("\"total_lwa_db\": ", "\"total_lwa_db\": 1", 1);
+    assert_ne!(edited, ca);
+    std::fs::write(sd.join("cases/a/noise/000091.json"), &edited).unwrap();
+    run_study(&study, &out, &[]);
+    let table2 = std::fs::read_to_string(sd.join("tables/a_noise.csv")).unwrap();
+    assert_ne!(table2, table, "the edited case was read");
+}
+
+/// Without `[noise]` there is no noise section, table, figure, case or JSON key.
+#[test]
+fn section_absent_without_noise() {
+    let base = scratch("noise_report", "absent");
+    let study = base.join("study.toml");
+    let text = without_noise().replace("sleepers = [90, 91]", "sleepers = [91, 91]");
+    std::fs::write(&study, text).unwrap();
+    let out = base.join("out");
+    run_study(&study, &out, &[]);
+    let sd = out.join("noise-check");
+    for (p, bytes) in tree(&sd) {
+        let name = p.to_string_lossy().to_string();
+        assert!(
+            !name.contains("noise/") && !name.contains("_noise"),
+            "{name}"
+        );
+        let text = String::from_utf8_lossy(&bytes);
+        assert!(!text.contains("Rolling noise"), "{name}");
+        assert!(!text.contains("\"noise\""), "{name}");
+    }
+}
+
+/// Bad `[noise]` keys are refused by `run` naming the key, exit 2, nothing written.
+#[test]
+fn bad_noise_keys_refused_by_run() {
+    let base = scratch("noise_report", "bad");
+    let cases = [
+        (
+            "rail_radiating_width_m = -1",
+            "noise.rail_radiating_width_m",
+        ),
+        ("points_per_wavelength = 2", "noise.points_per_wavelength"),
+        (
+            "rail_radiation_ratio = [[1000, -1]]",
+            "noise.rail_radiation_ratio",
+        ),
+        ("band_hz = [500, 2500]", "noise.band_hz"),
+        ("colour = 3", "noise"),
+    ];
+    for (i, (line, field)) in cases.iter().enumerate() {
+        let study = base.join(format!("bad{i}.toml"));
+        std::fs::write(&study, format!("{}[noise]\n{line}\n", without_noise())).unwrap();
+        let out = base.join(format!("out{i}"));
+        let (code, stdout, err) = sleeper(&[
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "{line}: {err}");
+        assert!(stdout.is_empty(), "{line}: {stdout}");
+        assert_eq!(err.lines().count(), 1, "{line}: {err}");
+        assert!(err.contains(field), "{line}: {err}");
+        assert!(!out.exists(), "{line}: nothing written");
+    }
+}
