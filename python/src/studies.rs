@@ -299,6 +299,7 @@ fn resolved(obj: &Bound<'_, PyAny>, name: Option<&str>) -> PyResult<ResolvedStud
             .resolve(name)
             .and_then(|r| r.check_decay_geometry().map(|()| r))
             .and_then(|r| r.check_structure().map(|()| r))
+            .and_then(|r| r.check_noise().map(|()| r))
             .map_err(|e| crate::errors::to_py(api::study::study_error(&label, &e)));
     } else if let Ok(t) = obj.extract::<String>() {
         (t, "study".to_string(), "study".to_string())

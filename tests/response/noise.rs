@@ -287,7 +287,7 @@ fn noise_91(extra: &[&str]) -> (i32, String, String) {
 /// the study's keys act (a width doubles the rail's power: +3.01 dB) and bad input is one
 /// line on stderr naming the flag or key, exit 2, nothing on stdout; the bytes do not depend
 /// on `--threads`; the envelope's band is the default band (and named when it is too high);
-/// `run` refuses `[noise]`.
+/// `run` refuses a bad `[noise]` key as `noise` does.
 #[test]
 fn command_line_contract() {
     let (code, out, err) = noise_91(&[]);
@@ -436,9 +436,12 @@ fn command_line_contract() {
     let (code, _, err) = noise_91(&["--study", &pos]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("envelope.positions"), "{err}");
+    // `run` reads `[noise]` now (its report section: tests/study/noise_report.rs), and
+    // refuses a bad key of it as `noise` does
     let run_out = d.join("out");
     let (code, _, err) =
-        crate::common::sleeper(&["run", &unit, "--out", &run_out.to_string_lossy()]);
+        crate::common::sleeper(&["run", &bad_area, "--out", &run_out.to_string_lossy()]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("noise"), "{err}");
+    assert!(err.contains("noise.sleeper_radiating_area_m2"), "{err}");
+    assert!(!run_out.exists());
 }
