@@ -193,8 +193,11 @@ pub fn structure<'py>(
 /// ``band_hz`` (Hz), ``rail_velocity_integral_m3_per_s2`` (``I_v``, m³/s²),
 /// ``rail_velocity_m2_per_s2`` (``Σ⟨v_j²⟩`` under the wheels, m²/s²), ``decay_db_per_m``
 /// (EN 15461, dB/m), ``sigma_rail``, ``rail_lw_db``, ``rail_lw_decay_db``, ``sleeper_lw_db``
-/// (NaN without a sleeper mass), ``total_lw_db`` (dB re 1 pW) and ``total_lwa_db`` (the
-/// A-weighted total, dB(A) re 1 pW, on every row).
+/// (NaN without a sleeper mass), ``total_lw_db`` (dB re 1 pW), ``total_lwa_db`` (the
+/// A-weighted total, dB(A) re 1 pW, on every row), then the worst case over the study's car
+/// positions and fleet: ``worst_speed_kmh``, ``worst_load``, ``worst_position_offset_m``
+/// (NaN for ``position_stat = "mean"``) and ``worst_vehicle`` (empty fields, so NaN, for the
+/// model's own car).
 ///
 /// sleepers: N (>= 2); speed_kmh: km/h (> 0); load: load case (default AW0); study: a
 /// ``Study``, dict, TOML text or path (its model, envelope and ``[noise]``; default the
@@ -217,7 +220,7 @@ pub fn noise<'py>(
         threads,
     };
     let s = lib(py.detach(|| api::noise(&req)))?;
-    columns(py, &report_csv::noise_csv(&s), &[])
+    columns(py, &report_csv::worst_noise_csv(&s), &[])
 }
 
 /// Time-domain moving train (Zhai's explicit method, Hertz contact): a dict of the tables

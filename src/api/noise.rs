@@ -3,11 +3,12 @@
 //! from, the decay-rate estimate beside it and the A-weighted total.
 //!
 //! Invariant: the checks run in the command line's order (sleepers, speed, load, the study's
-//! `[noise]`, the band) and before any solve; a study setting's refusal is named
+//! `[noise]`, the envelope with `--speed` and `--load`, the band) and before any solve; a study setting's refusal is named
 //! `--study: …`.
 
 use crate::api::checks::{apply_sleepers, invalid, load_case, with_threads};
-use crate::design::noise::{noise_bands, noise_spectra, NoiseSpectrum};
+use crate::design::noise::noise_bands;
+use crate::design::objective::{worst_noise, WorstNoise};
 use crate::error::{Error, Result};
 use crate::study::spec::StudySpec;
 
@@ -26,10 +27,12 @@ pub struct NoiseRequest {
     pub threads: Option<usize>,
 }
 
-/// The sound power spectrum with the model's own vehicle at the model's vehicle position
-/// (the rail's middle by default); a study's `envelope.positions` other than 1 and
-/// `envelope.vehicles` are refused, not ignored.
-pub fn noise(req: &NoiseRequest) -> Result<NoiseSpectrum> {
+/// The worst sound power spectrum at the given speed and load over the study's car positions
+/// (`envelope.positions`, or along the track on a layout that is not periodic, with
+/// `envelope.position_stat`) and fleet (`envelope.vehicles`, default the model's own car):
+/// [`crate::design::objective::worst_noise`] with the envelope's speeds and loads replaced by
+/// `--speed` and `--load`.
+pub fn noise(req: &NoiseRequest) -> Result<WorstNoise> {
     let spec = &req.study;
     let mut model = spec.model.clone();
     apply_sleepers(&mut model, req.sleepers)?;
@@ -40,42 +43,31 @@ pub fn noise(req: &NoiseRequest) -> Result<NoiseSpectrum> {
             req.speed_kmh.to_string(),
         ));
     }
-    let load = load_case(&model, "--load", &req.load)?;
+    if spec.envelope.vehicles.is_empty() {
+        load_case(&model, "--load", &req.load)?;
+    }
     let settings = spec
         .noise_settings()
         .map_err(|e| under_study(&e.to_string()))?
         .unwrap_or_default();
-    // one car at one position: the envelope's position and fleet keys would not act here
-    if spec.envelope.positions != 1 {
-        return Err(invalid(
-            "--study: envelope.positions",
-            "must be 1 for `sleeper noise` (it takes the car at the model's vehicle position \
-             only)",
-            spec.envelope.positions.to_string(),
-        ));
-    }
-    if !spec.envelope.vehicles.is_empty() {
-        return Err(invalid(
-            "--study: envelope.vehicles",
-            "must be empty for `sleeper noise` (it takes the model's own vehicle)",
-            spec.envelope.vehicles.join(", "),
-        ));
-    }
+    let mut env = spec.envelope.clone();
+    env.speeds_kmh = vec![req.speed_kmh];
+    env.loads = vec![req.load.clone()];
+    // the envelope's load weights are for its own loads; one load is taken here
+    env.load_weights.clear();
+    env.validate(&model, "envelope.").map_err(|e| {
+        if e.field == "envelope.loads[0]" {
+            invalid("--load", &e.rule, e.given)
+        } else {
+            under_study(&e.to_string())
+        }
+    })?;
     let (band, field) = match settings.band_hz {
         Some(b) => (b, "noise.band_hz"),
         None => (spec.envelope.band_hz, "envelope.band_hz"),
     };
     let bands = noise_bands(&model, band, field).map_err(|e| under_study(&e.to_string()))?;
-    let x_v = model.vehicle_x();
-    let speed = req.speed_kmh / 3.6;
-    let df = spec.envelope.df_hz;
-    let mut out = with_threads(req.threads, || {
-        noise_spectra(&model, &settings, x_v, &load, &[speed], &bands, df)
-    })??;
-    out.pop().ok_or_else(|| Error::Failure {
-        what: "noise",
-        detail: "no spectrum computed".into(),
-    })
+    with_threads(req.threads, || worst_noise(&model, &settings, &env, &bands))?
 }
 
 /// A study setting's refusal, `--study: FIELD: RULE, got GIVEN`.

@@ -12,11 +12,12 @@
 //! IEC 61672-1 weighting at the nominal centre ([`crate::numerics::acoustics`]).
 
 use crate::design::decay::{band_edges_hz, en15461, third_octave_bands, DB_PER_NEPER};
-use crate::design::decay::{band_index, En15461Options};
+use crate::design::decay::{band_index, BandDecay, En15461Options};
 use crate::error::{Error, InvalidInput, Result};
 use crate::numerics::acoustics::{a_weighting_db, db_sum};
 use crate::physics::model::{BeamTheory, LoadCase, Model};
 use crate::physics::noise::field::Band;
+use crate::physics::noise::BandVelocities;
 use crate::physics::noise::{rail_power_db, sleeper_power_db, NoiseField, NoiseSettings};
 use crate::physics::track::Track;
 
@@ -119,17 +120,83 @@ pub fn noise_spectra(
     df_hz: f64,
 ) -> Result<Vec<NoiseSpectrum>> {
     let track = Track::from_model(model);
-    let top = bands.last().map_or(0.0, |b| b.2);
+    let decay = design_decay(model)?;
+    let at = NoiseAt {
+        track: &track,
+        vehicle_x,
+        loads: std::slice::from_ref(load),
+        speeds_m_per_s,
+        bands,
+        df_hz,
+        decay: &decay,
+    };
+    noise_spectra_on(model, settings, &at)
+}
+
+/// The EN 15461 decay rates of a design's track ([`en15461`] with its default settings, the
+/// numbers `sleeper decay` prints), dB/m per band: what the decay-rate estimate of every
+/// case of the design reads, computed once per design.
+pub fn design_decay(model: &Model) -> Result<Vec<BandDecay>> {
+    en15461(model, &En15461Options::default())
+}
+
+/// One car position of a [`noise_spectra_on`] call: the track (the design's own or a
+/// tolerance sample of it), where the car stands, its loads and speeds, the bands and the
+/// design's decay rates ([`design_decay`]).
+#[derive(Debug, Clone, Copy)]
+pub struct NoiseAt<'a> {
+    pub track: &'a Track,
+    /// Centre of the car, m along the rail.
+    pub vehicle_x: f64,
+    pub loads: &'a [LoadCase],
+    pub speeds_m_per_s: &'a [f64],
+    pub bands: &'a [Band],
+    /// Largest step of the band integrals' frequency grid, Hz.
+    pub df_hz: f64,
+    pub decay: &'a [BandDecay],
+}
+
+/// The sound power spectra of one car position: one [`NoiseField`] (one factorisation of the
+/// track per frequency) serves every load and speed; `out[load·speeds + speed]`.
+pub fn noise_spectra_on(
+    model: &Model,
+    settings: &NoiseSettings,
+    at: &NoiseAt<'_>,
+) -> Result<Vec<NoiseSpectrum>> {
+    let (vel, grid_points) = noise_velocities_on(model, settings, at)?;
+    vel.iter()
+        .map(|v| compose_spectrum(settings, v, at.decay, grid_points))
+        .collect()
+}
+
+/// The band velocities of one car position ([`NoiseField::band_velocities`],
+/// `out[load·speeds + speed][band]`) and the grid points along the rail.
+pub fn noise_velocities_on(
+    model: &Model,
+    settings: &NoiseSettings,
+    at: &NoiseAt<'_>,
+) -> Result<(Vec<Vec<BandVelocities>>, usize)> {
+    let top = at.bands.last().map_or(0.0, |b| b.2);
     let field = NoiseField::new(
         model,
-        &track,
-        vehicle_x,
-        std::slice::from_ref(load),
+        at.track,
+        at.vehicle_x,
+        at.loads,
         top,
         settings.points_per_wavelength,
     )?;
-    let vel = field.band_velocities(model, bands, df_hz, speeds_m_per_s)?;
-    let decay = en15461(model, &En15461Options::default())?;
+    let vel = field.band_velocities(model, at.bands, at.df_hz, at.speeds_m_per_s)?;
+    Ok((vel, field.grid_len()))
+}
+
+/// The spectrum of one case from its band velocities ([`compose`] per band with the
+/// band's decay rate of `decay`).
+pub fn compose_spectrum(
+    settings: &NoiseSettings,
+    vel: &[BandVelocities],
+    decay: &[BandDecay],
+    grid_points: usize,
+) -> Result<NoiseSpectrum> {
     let delta = |c: f64| -> Result<f64> {
         decay
             .iter()
@@ -140,28 +207,25 @@ pub fn noise_spectra(
                 detail: format!("no EN 15461 decay rate for the {c} Hz band"),
             })
     };
-    let mut out = Vec::with_capacity(vel.len());
-    for per_band in vel {
-        let mut rows = Vec::with_capacity(per_band.len());
-        for v in per_band {
-            rows.push(compose(settings, &v, delta(v.band_hz)?)?);
-        }
-        let total_lwa_db = db_sum(rows.iter().map(|r| r.total_lw_db + r.a_weighting_db));
-        out.push(NoiseSpectrum {
-            bands: rows,
-            total_lwa_db,
-            grid_points: field.grid_len(),
-        });
+    let mut rows = Vec::with_capacity(vel.len());
+    for v in vel {
+        rows.push(compose(settings, v, delta(v.band_hz)?)?);
     }
-    Ok(out)
+    Ok(spectrum(rows, grid_points))
+}
+
+/// The spectrum of composed bands: the A-weighted total is their energy sum.
+pub fn spectrum(rows: Vec<NoiseBand>, grid_points: usize) -> NoiseSpectrum {
+    let total_lwa_db = db_sum(rows.iter().map(|r| r.total_lw_db + r.a_weighting_db));
+    NoiseSpectrum {
+        bands: rows,
+        total_lwa_db,
+        grid_points,
+    }
 }
 
 /// One band's levels from its velocities and decay rate `delta` dB/m (MODEL.md §10).
-pub fn compose(
-    settings: &NoiseSettings,
-    v: &crate::physics::noise::BandVelocities,
-    delta: f64,
-) -> Result<NoiseBand> {
+pub fn compose(settings: &NoiseSettings, v: &BandVelocities, delta: f64) -> Result<NoiseBand> {
     let c = v.band_hz;
     let b = settings.rail_radiating_width_m;
     let sigma = settings.rail_sigma(c);

@@ -9,4 +9,5 @@ mod contact_filter;
 mod coupled;
 mod decay;
 mod noise;
+mod noise_statistic;
 mod structure;

@@ -87,7 +87,8 @@ fn a_row_is_composed_from_psd_and_decay() {
         kmh,
         load,
     ))
-    .expect("noise");
+    .expect("noise")
+    .spectrum;
     assert_eq!(s.bands.len(), 1);
     let row = s.bands[0];
     let mut model = Model::default();
@@ -169,7 +170,8 @@ fn sleepers_radiate_on_two_layers() {
         kmh,
         load,
     ))
-    .expect("noise");
+    .expect("noise")
+    .spectrum;
     let row = s.bands[0];
     model.layout = sleeper_spacing::physics::model::Layout::new(50.0, n);
     let (lo, hi) = band_edges_hz(1000.0);
@@ -234,7 +236,8 @@ fn rail_grid_converges() {
             80.0,
             "AW0",
         ))
-        .expect("noise");
+        .expect("noise")
+        .spectrum;
         s.bands
             .iter()
             .map(|b| b.rail_velocity_integral_m3_per_s2)
@@ -254,7 +257,9 @@ fn rail_grid_converges() {
 /// more than 5 dB at 1600 Hz (measured: README, "Rolling noise").
 #[test]
 fn decay_estimate_overstates_near_pinned_pinned() {
-    let s = noise(&req(study("", 1.0, Model::default()), 91, 80.0, "AW0")).expect("noise");
+    let s = noise(&req(study("", 1.0, Model::default()), 91, 80.0, "AW0"))
+        .expect("noise")
+        .spectrum;
     let over = |f: f64| {
         let b = s.bands.iter().find(|b| b.band_hz == f).expect("band");
         println!(
@@ -293,17 +298,20 @@ fn command_line_contract() {
     let (code, out, err) = noise_91(&[]);
     assert_eq!(code, 0, "{err}");
     let lines: Vec<&str> = out.lines().collect();
+    // the issue's header, then the worst case's columns at the end
     assert_eq!(
         lines[0],
         "band_hz,rail_velocity_integral_m3_per_s2,rail_velocity_m2_per_s2,decay_db_per_m,\
-         sigma_rail,rail_lw_db,rail_lw_decay_db,sleeper_lw_db,total_lw_db,total_lwa_db"
+         sigma_rail,rail_lw_db,rail_lw_decay_db,sleeper_lw_db,total_lw_db,total_lwa_db,\
+         worst_speed_kmh,worst_load,worst_position_offset_m,worst_vehicle"
     );
     let rows: Vec<Vec<&str>> = lines[1..].iter().map(|l| l.split(',').collect()).collect();
     let bands: Vec<&str> = rows.iter().map(|r| r[0]).collect();
     assert_eq!(bands, ["500", "630", "800", "1000", "1250", "1600", "2000"]);
     assert!(rows
         .iter()
-        .all(|r| r.len() == 10 && r[7].is_empty() && r[9] == rows[0][9]));
+        .all(|r| r.len() == 14 && r[7].is_empty() && r[9] == rows[0][9]));
+    assert!(rows.iter().all(|r| r[10..] == ["80", "AW3", "0", ""]));
     let d = crate::common::scratch("noise", "cli");
     let write = |name: &str, text: &str| {
         let p = d.join(name);
@@ -432,7 +440,18 @@ fn command_line_contract() {
         err.contains("envelope.band_hz") && err.contains("Euler"),
         "{err}"
     );
-    let pos = write("pos.toml", "[envelope]\npositions = 4\n");
+    // the study's positions are taken (the worst of two across the bay), and a bad count
+    // is refused naming the key
+    let pos = write("pos.toml", "[envelope]\npositions = 2\n");
+    let (code, o, err) = noise_91(&["--study", &pos]);
+    assert_eq!(code, 0, "{err}");
+    let offset = o.lines().nth(1).and_then(|l| l.split(',').nth(12));
+    let half_bay = (50.0 / 91.0 / 2.0).to_string();
+    assert!(
+        offset == Some("0") || offset == Some(half_bay.as_str()),
+        "{o}"
+    );
+    let pos = write("pos0.toml", "[envelope]\npositions = 0\n");
     let (code, _, err) = noise_91(&["--study", &pos]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("envelope.positions"), "{err}");

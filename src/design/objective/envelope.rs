@@ -173,7 +173,7 @@ impl Envelope {
 
     /// The cars the envelope covers, each as `(name, model with its vehicle and loads)`: the
     /// fleet's (no car named twice), or the model itself under an empty name.
-    fn cars(
+    pub(super) fn cars(
         &self,
         model: &Model,
         prefix: &str,

@@ -11,7 +11,7 @@
 //! The files: [`statistic`] (what is measured), [`envelope`] (the envelope and its
 //! validation), [`positions`] (the car positions), [`result`] (what an evaluation returns),
 //! [`checks`] (the input and grid checks), [`evaluator`] (the objective of one design),
-//! `exact` (the exact-solve cache), `scan` (the grid and sub-grid scan), `cubic` and
+//! `exact` (the exact-solve cache), [`noise`] (the worst sound power over the envelope), `scan` (the grid and sub-grid scan), `cubic` and
 //! `phases` (its kernels), `polish` (the Brent polish), [`certify`] (the certified bound)
 //! and [`bands`] (band integrals). Every public item is re-exported here, so its path is
 //! `crate::design::objective::Item`.
@@ -23,6 +23,7 @@ mod cubic;
 pub mod envelope;
 pub mod evaluator;
 mod exact;
+pub mod noise;
 mod phases;
 mod polish;
 pub mod positions;
@@ -41,6 +42,7 @@ pub use envelope::{
     SUGGESTED_CERTIFY, TRACK_END_CLEARANCE_M,
 };
 pub use evaluator::Evaluator;
+pub use noise::{worst_noise, NoiseCase, WorstNoise};
 pub use positions::PositionLayout;
 pub use result::{DesignResult, Refinement, RobustStats, SampleSpread, Worst};
 pub use statistic::{PositionStat, SampleStat, Statistic};

@@ -9,6 +9,7 @@
 use std::fmt::Write as _;
 
 use crate::design::noise::NoiseSpectrum;
+use crate::design::objective::WorstNoise;
 use crate::design::structure::StructureCheck;
 use crate::design::verify_td::FdOnBins;
 use crate::physics::timedomain::{Plan, RunResult};
@@ -256,6 +257,39 @@ pub fn noise_csv(s: &NoiseSpectrum) -> String {
             opt(b.sleeper_lw_db),
             b.total_lw_db.to_string(),
             s.total_lwa_db.to_string(),
+        ]);
+    }
+    t.into_string()
+}
+
+/// The columns `sleeper noise` adds after [`NOISE_HEADER`]: the worst case over the study's
+/// car positions and fleet.
+pub const NOISE_CASE_HEADER: &str =
+    "worst_speed_kmh,worst_load,worst_position_offset_m,worst_vehicle";
+
+/// The CSV of `sleeper noise` over the study's positions and fleet: [`noise_csv`]'s columns
+/// for the worst case's spectrum, then [`NOISE_CASE_HEADER`] repeated on every row
+/// (`worst_position_offset_m` empty for `position_stat = "mean"`, whose rows are the mean
+/// over the positions; `worst_vehicle` empty for the model's own car).
+pub fn worst_noise_csv(w: &WorstNoise) -> String {
+    let s = &w.spectrum;
+    let mut t = Table::new(NOISE_HEADER.split(',').chain(NOISE_CASE_HEADER.split(',')));
+    for b in &s.bands {
+        t.row([
+            b.band_hz.to_string(),
+            b.rail_velocity_integral_m3_per_s2.to_string(),
+            b.rail_velocity_m2_per_s2.to_string(),
+            b.decay_db_per_m.to_string(),
+            b.sigma_rail.to_string(),
+            b.rail_lw_db.to_string(),
+            b.rail_lw_decay_db.to_string(),
+            opt(b.sleeper_lw_db),
+            b.total_lw_db.to_string(),
+            s.total_lwa_db.to_string(),
+            w.speed_kmh.to_string(),
+            w.load.clone(),
+            opt(w.position_offset_m),
+            w.vehicle.clone(),
         ]);
     }
     t.into_string()

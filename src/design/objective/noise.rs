@@ -1,0 +1,261 @@
+//! The worst A-weighted sound power of one design over the envelope (MODEL.md §10): every
+//! speed × load × car position × fleet car, the rail's and sleepers' sound power of each
+//! case ([`crate::design::noise`]) and the case whose A-weighted total is the largest
+//! ([`worst_noise`], [`WorstNoise`]).
+//!
+//! - **Cases.** The speeds are the envelope's `speeds_kmh` (the grid only: no refinement
+//!   between them), the loads its `loads` (default every load case of the car), the car
+//!   positions its [`PositionLayout`] ([`PositionLayout::for_model`]: across one bay, or
+//!   along the track on a layout that is not periodic), and the cars its `vehicles`
+//!   (default the model's own car). The car's position moves the four wheels; the integral
+//!   `I_v` is along the whole rail, so there is no observation point.
+//! - **Positions.** `position_stat = "worst"`: the worst case over every position. `"mean"`:
+//!   per car, load and speed the mean over positions of the sound power (the energy a car
+//!   passing at that speed radiates over one bay), then in dB: the band velocities are
+//!   averaged over the positions and the spectrum is composed from the means, so the
+//!   reported spectrum's A-weighted total is that mean in dB exactly (every level is linear
+//!   in the velocities it is formed from); its position is `None`.
+//! - **Load weights** are refused (`envelope.load_weights`): a weighted mean of the loads'
+//!   worst levels is not derived for the noise objective.
+//! - **Reuse.** One track per design serves every car and position; per car and position one
+//!   [`crate::physics::noise::NoiseField`] (one factorisation of the track per frequency of
+//!   the band grids) serves every load and speed; the EN 15461 decay rates of the
+//!   decay-rate estimate ([`design_decay`]) are computed once per design. The field's plan
+//!   holds one car position's wheels, so each position costs its own factorisations (a
+//!   plan of every position's wheels would share them; the field has no such entry point
+//!   yet). The cost per design is measured in [`worst_noise`]'s documentation.
+
+use serde::{Deserialize, Serialize};
+
+use crate::design::noise::NoiseSpectrum;
+use crate::design::noise::{compose_spectrum, design_decay, noise_velocities_on, NoiseAt};
+use crate::error::{Error, InvalidInput, Result};
+use crate::physics::model::{LoadCase, Model};
+use crate::physics::noise::field::Band;
+use crate::physics::noise::{BandVelocities, NoiseSettings};
+use crate::physics::track::Track;
+
+use super::*;
+
+/// One case of the envelope and its A-weighted total.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NoiseCase {
+    /// The fleet car's name ("" for the model's own car).
+    pub vehicle: String,
+    /// Offset of the car from the model's nominal position, m.
+    pub position_offset_m: f64,
+    pub load: String,
+    pub speed_kmh: f64,
+    /// The case's A-weighted total, dB(A) re 1 pW.
+    pub total_lwa_db: f64,
+}
+
+/// The worst A-weighted sound power of one design over the envelope, with its case.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WorstNoise {
+    /// The objective, dB(A) re 1 pW: `spectrum.total_lwa_db`.
+    pub total_lwa_db: f64,
+    /// The worst case's car ("" for the model's own car).
+    pub vehicle: String,
+    pub load: String,
+    pub speed_kmh: f64,
+    /// The worst case's car offset, m; `None` for `position_stat = "mean"` (the spectrum is
+    /// the mean over the positions).
+    pub position_offset_m: Option<f64>,
+    /// The worst case's spectrum, band by band.
+    pub spectrum: NoiseSpectrum,
+    /// Every case, car by car, position by position, load by load, speed by speed.
+    pub cases: Vec<NoiseCase>,
+}
+
+/// The worst A-weighted sound power of `model` (its own track and layout) over `env`, the
+/// levels formed by `settings` over `bands` (e.g. from
+/// [`crate::design::noise::noise_bands`]), band integrals on a grid of step at most
+/// `env.df_hz`. The envelope is validated against the model first.
+///
+/// Cost per design (release, `sleeper noise --sleepers 91 --speed 80 --load AW3`, wall
+/// time of the whole command on a 2-core host shared with other jobs, load average 6): the
+/// paper's track, bands 500–2000 Hz at 1 Hz (about 1 800 band-grid frequencies), 12 points per
+/// wavelength: one position and car 0.24 s; 4 positions 0.75–0.92 s;
+/// 4 positions × 2 cars 1.53–1.71 s, so ≈ 0.2 s per (car, position), the EN 15461 decay
+/// (≈ 5 ms) once. A further load or speed adds a 4×4 coupled solve and the sums over the
+/// rail grid per frequency to the same factorisations.
+pub fn worst_noise(
+    model: &Model,
+    settings: &NoiseSettings,
+    env: &Envelope,
+    bands: &[Band],
+) -> Result<WorstNoise> {
+    model.validate()?;
+    env.validate(model, "envelope.")?;
+    let track = Track::from_model(model);
+    let layout = PositionLayout::for_model(model, env);
+    let decay = design_decay(model)?;
+    let mut best: Option<WorstNoise> = None;
+    let mut cases = Vec::new();
+    for (name, car) in env.cars(model, "envelope.")? {
+        let loads = env_loads(&car, env)?;
+        let w = car_noise(&NoiseDesign {
+            model: &car,
+            track: &track,
+            layout: &layout,
+            loads: &loads,
+            settings,
+            env,
+            bands,
+            decay: &decay,
+            vehicle: &name,
+        })?;
+        cases.extend(w.cases.iter().cloned());
+        if best
+            .as_ref()
+            .is_none_or(|b| w.total_lwa_db > b.total_lwa_db)
+        {
+            best = Some(w);
+        }
+    }
+    let mut best = best.ok_or_else(|| empty("no car"))?;
+    best.cases = cases;
+    Ok(best)
+}
+
+/// The load cases of the envelope for a car: `env.loads` by name, or every load of the car.
+pub(super) fn env_loads(car: &Model, env: &Envelope) -> Result<Vec<LoadCase>> {
+    if env.loads.is_empty() {
+        return Ok(car.loads.0.clone());
+    }
+    Ok(env
+        .loads
+        .iter()
+        .map(|n| car.load(n).cloned())
+        .collect::<std::result::Result<_, _>>()?)
+}
+
+/// What one car's noise cases on one track need.
+pub(super) struct NoiseDesign<'a> {
+    /// The design with the car's vehicle and loads.
+    pub model: &'a Model,
+    /// The design's track (its own, or a tolerance sample of it).
+    pub track: &'a Track,
+    pub layout: &'a PositionLayout,
+    pub loads: &'a [LoadCase],
+    pub settings: &'a NoiseSettings,
+    pub env: &'a Envelope,
+    pub bands: &'a [Band],
+    /// The design's EN 15461 decay rates ([`design_decay`]).
+    pub decay: &'a [crate::design::decay::BandDecay],
+    /// The car's name in the cases ("" for the model's own car).
+    pub vehicle: &'a str,
+}
+
+/// The worst case of one car over the positions, loads and speeds of the envelope.
+pub(super) fn car_noise(d: &NoiseDesign<'_>) -> Result<WorstNoise> {
+    let env = d.env;
+    if !env.load_weights.is_empty() {
+        return Err(InvalidInput::new(
+            "envelope.load_weights",
+            "is not taken by the noise objective (sound-power-a is the worst case over \
+             loads; a weighted mean of levels is not derived): drop the key",
+            format!("{:?}", env.load_weights),
+        )
+        .into());
+    }
+    d.layout.validate("envelope.")?;
+    d.layout.check_geometry(d.model, "envelope.")?;
+    let offsets = d.layout.offsets(d.model.layout.spacing());
+    let speeds: Vec<f64> = env.speeds_kmh.iter().map(|v| v / 3.6).collect();
+    let ns = speeds.len();
+    let mut per_position: Vec<Vec<Vec<BandVelocities>>> = Vec::with_capacity(offsets.len());
+    let mut grid_points = 0;
+    for off in &offsets {
+        let at = NoiseAt {
+            track: d.track,
+            vehicle_x: d.model.vehicle_x() + off,
+            loads: d.loads,
+            speeds_m_per_s: &speeds,
+            bands: d.bands,
+            df_hz: env.df_hz,
+            decay: d.decay,
+        };
+        let (v, g) = noise_velocities_on(d.model, d.settings, &at)?;
+        per_position.push(v);
+        grid_points = g;
+    }
+    let compose = |v: &[BandVelocities]| compose_spectrum(d.settings, v, d.decay, grid_points);
+    let case_name = |c: usize| (d.loads[c / ns].name.clone(), env.speeds_kmh[c % ns]);
+    let mut cases = Vec::with_capacity(offsets.len() * d.loads.len() * ns);
+    // (total, position, case) of the worst single case
+    let mut top: Option<(f64, usize, usize)> = None;
+    for (p, vel) in per_position.iter().enumerate() {
+        for (c, v) in vel.iter().enumerate() {
+            let total = compose(v)?.total_lwa_db;
+            let (load, speed_kmh) = case_name(c);
+            cases.push(NoiseCase {
+                vehicle: d.vehicle.to_string(),
+                position_offset_m: offsets[p],
+                load,
+                speed_kmh,
+                total_lwa_db: total,
+            });
+            if top.is_none_or(|(t, _, _)| total > t) {
+                top = Some((total, p, c));
+            }
+        }
+    }
+    let (_, p, c, spectrum) = match env.position_stat {
+        PositionStat::Worst => {
+            let (t, p, c) = top.ok_or_else(|| empty("no case"))?;
+            (t, Some(offsets[p]), c, compose(&per_position[p][c])?)
+        }
+        PositionStat::Mean => {
+            let mut best: Option<(f64, usize, NoiseSpectrum)> = None;
+            for c in 0..per_position.first().map_or(0, Vec::len) {
+                let s = compose(&mean_velocities(&per_position, c))?;
+                if best.as_ref().is_none_or(|b| s.total_lwa_db > b.0) {
+                    best = Some((s.total_lwa_db, c, s));
+                }
+            }
+            let (t, c, s) = best.ok_or_else(|| empty("no case"))?;
+            (t, None, c, s)
+        }
+    };
+    let (load, speed_kmh) = case_name(c);
+    Ok(WorstNoise {
+        total_lwa_db: spectrum.total_lwa_db,
+        vehicle: d.vehicle.to_string(),
+        load,
+        speed_kmh,
+        position_offset_m: p,
+        spectrum,
+        cases,
+    })
+}
+
+/// The band velocities of case `c` averaged over the positions (each a mean square or its
+/// integral: the mean over positions of the power each level is formed from).
+fn mean_velocities(per_position: &[Vec<Vec<BandVelocities>>], c: usize) -> Vec<BandVelocities> {
+    let n = per_position.len() as f64;
+    let first = &per_position[0][c];
+    (0..first.len())
+        .map(|b| {
+            let mean = |f: &dyn Fn(&BandVelocities) -> f64| {
+                per_position.iter().map(|v| f(&v[c][b])).sum::<f64>() / n
+            };
+            BandVelocities {
+                band_hz: first[b].band_hz,
+                rail_integral_m3_per_s2: mean(&|v| v.rail_integral_m3_per_s2),
+                wheel_sum_m2_per_s2: mean(&|v| v.wheel_sum_m2_per_s2),
+                sleeper_sum_m2_per_s2: first[b]
+                    .sleeper_sum_m2_per_s2
+                    .map(|_| mean(&|v| v.sleeper_sum_m2_per_s2.unwrap_or(0.0))),
+            }
+        })
+        .collect()
+}
+
+fn empty(detail: &str) -> Error {
+    Error::Failure {
+        what: "noise objective",
+        detail: format!("empty envelope: {detail}"),
+    }
+}

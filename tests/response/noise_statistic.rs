@@ -1,0 +1,145 @@
+//! The worst A-weighted sound power over the envelope (`worst_noise`, MODEL.md §10) against
+//! `noise_spectra` called by hand for every car, position, load and speed: each case's total
+//! the hand spectrum's, the worst the largest of them with its spectrum band for band, and
+//! the mean over positions the energy mean of the hand totals.
+
+use sleeper_spacing::design::noise::{noise_bands, noise_spectra};
+use sleeper_spacing::design::objective::{worst_noise, Envelope, PositionStat};
+use sleeper_spacing::physics::fleet::preset;
+use sleeper_spacing::physics::model::Model;
+use sleeper_spacing::physics::noise::NoiseSettings;
+
+/// Two cars, two positions across the bay, two loads and two speeds, three bands at 4 Hz:
+/// the smallest envelope with every kind of case.
+fn envelope() -> Envelope {
+    Envelope {
+        speeds_kmh: vec![40.0, 80.0],
+        loads: vec!["AW0".into(), "AW3".into()],
+        band_hz: [800.0, 1250.0],
+        df_hz: 4.0,
+        positions: 2,
+        vehicles: vec!["metro-a".into(), "metro-b".into()],
+        ..Envelope::default()
+    }
+}
+
+/// The hand computation: per car, position, load and speed, `noise_spectra` on the model
+/// with that car at the position's car centre, in `worst_noise`'s case order.
+fn by_hand(model: &Model, env: &Envelope) -> Vec<(String, f64, String, f64, Vec<f64>, f64)> {
+    let settings = NoiseSettings::default();
+    let bands = noise_bands(model, env.band_hz, "envelope.band_hz").expect("bands");
+    let a = model.layout.spacing();
+    let mut out = Vec::new();
+    for car in &env.vehicles {
+        let c = preset(car).expect("preset");
+        let mut m = model.clone();
+        m.vehicle = c.vehicle.clone();
+        for p in 0..env.positions {
+            let off = a * p as f64 / env.positions as f64;
+            for load in &env.loads {
+                let l = c.loads.iter().find(|l| &l.name == load).expect("load");
+                let speeds: Vec<f64> = env.speeds_kmh.iter().map(|v| v / 3.6).collect();
+                let s = noise_spectra(
+                    &m,
+                    &settings,
+                    m.vehicle_x() + off,
+                    l,
+                    &speeds,
+                    &bands,
+                    env.df_hz,
+                )
+                .expect("noise_spectra");
+                for (v, sp) in env.speeds_kmh.iter().zip(s) {
+                    let rows = sp.bands.iter().map(|b| b.total_lw_db).collect();
+                    out.push((car.clone(), off, load.clone(), *v, rows, sp.total_lwa_db));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Every case's total is the hand spectrum's (the same solves, bit for bit: one field per
+/// position serves the loads and speeds the hand calls take one load at a time, and the
+/// per-frequency work of one (load, speed) does not depend on the others), the worst is
+/// the largest of them, with its spectrum's bands.
+#[test]
+fn worst_is_the_largest_hand_case() {
+    let mut model = Model::default();
+    model.layout.sleepers = 91;
+    let env = envelope();
+    let bands = noise_bands(&model, env.band_hz, "envelope.band_hz").expect("bands");
+    let w = worst_noise(&model, &NoiseSettings::default(), &env, &bands).expect("worst");
+    let hand = by_hand(&model, &env);
+    assert_eq!(w.cases.len(), 16);
+    assert_eq!(w.cases.len(), hand.len());
+    for (c, h) in w.cases.iter().zip(&hand) {
+        assert_eq!(c.vehicle, h.0);
+        assert_eq!(c.position_offset_m.to_bits(), h.1.to_bits());
+        assert_eq!(c.load, h.2);
+        assert_eq!(c.speed_kmh.to_bits(), h.3.to_bits());
+        assert_eq!(c.total_lwa_db.to_bits(), h.5.to_bits(), "{c:?}");
+    }
+    let top = hand
+        .iter()
+        .max_by(|a, b| a.5.total_cmp(&b.5))
+        .expect("cases");
+    assert_eq!(w.total_lwa_db.to_bits(), top.5.to_bits());
+    assert_eq!(w.total_lwa_db.to_bits(), w.spectrum.total_lwa_db.to_bits());
+    assert_eq!(
+        (w.vehicle.as_str(), w.load.as_str(), w.speed_kmh),
+        (top.0.as_str(), top.2.as_str(), top.3)
+    );
+    assert_eq!(w.position_offset_m, Some(top.1));
+    let rows: Vec<f64> = w.spectrum.bands.iter().map(|b| b.total_lw_db).collect();
+    assert_eq!(rows, top.4);
+    // the cars differ, so the fleet is not one car twice
+    let cars: Vec<f64> = ["metro-a", "metro-b"]
+        .iter()
+        .map(|n| {
+            hand.iter()
+                .filter(|h| h.0 == *n)
+                .map(|h| h.5)
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .collect();
+    assert!((cars[0] - cars[1]).abs() > 1e-3, "{cars:?}");
+}
+
+/// `position_stat = "mean"`: per car, load and speed the energy mean over the positions of
+/// the hand totals, in dB, and the worst of those (to 1e-9 dB: the mean of the velocities
+/// composed once against the mean of the composed powers, a few roundings apart); no
+/// position is reported.
+#[test]
+fn mean_over_positions_is_an_energy_mean() {
+    let mut model = Model::default();
+    model.layout.sleepers = 91;
+    let env = Envelope {
+        position_stat: PositionStat::Mean,
+        vehicles: vec!["metro-a".into()],
+        loads: vec!["AW3".into()],
+        ..envelope()
+    };
+    let bands = noise_bands(&model, env.band_hz, "envelope.band_hz").expect("bands");
+    let w = worst_noise(&model, &NoiseSettings::default(), &env, &bands).expect("worst");
+    let hand = by_hand(&model, &env);
+    let mut best = f64::NEG_INFINITY;
+    for v in &env.speeds_kmh {
+        let powers: Vec<f64> = hand
+            .iter()
+            .filter(|h| h.3 == *v)
+            .map(|h| 10f64.powf(h.5 / 10.0))
+            .collect();
+        assert_eq!(powers.len(), 2);
+        best = best.max(10.0 * (powers.iter().sum::<f64>() / 2.0).log10());
+    }
+    assert!(
+        (w.total_lwa_db - best).abs() < 1e-9,
+        "{} {best}",
+        w.total_lwa_db
+    );
+    assert_eq!(w.position_offset_m, None);
+    // the mean is below the worst position of its case and above the best
+    let worst_single = hand.iter().map(|h| h.5).fold(f64::NEG_INFINITY, f64::max);
+    assert!(w.total_lwa_db <= worst_single + 1e-12);
+}
