@@ -237,12 +237,14 @@ pub struct NoiseSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct NoiseCase {
     pub sleepers: usize,
-    /// Worst case: speed, km/h; load case; the car's centre along the rail, m; the fleet car
-    /// (`None`: the model's own vehicle).
+    /// Worst case ([`crate::design::objective::WorstNoise`]): speed, km/h; load case; the
+    /// car's offset from the model's vehicle position, m (`None` with `position_stat =
+    /// "mean"`: the spectrum is the mean over the positions); the fleet car ("" for the
+    /// model's own car).
     pub speed_kmh: f64,
     pub load: String,
-    pub position_m: f64,
-    pub vehicle: Option<String>,
+    pub position_offset_m: Option<f64>,
+    pub vehicle: String,
     /// The bands and the A-weighted total, dB(A) re 1 pW.
     pub spectrum: crate::design::noise::NoiseSpectrum,
 }

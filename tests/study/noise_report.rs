@@ -11,12 +11,13 @@ use std::path::Path;
 /// Two line types of one envelope (their noise cases are shared), two counts, every count in
 /// the top; `[noise]` with every key that acts on a support without a sleeper mass set to
 /// something other than its default. The smallest study that shows a ranking and a worst
-/// case over two speeds and two loads.
+/// case over two speeds, two loads and two car positions.
 const STUDY: &str = r#"
 name = "noise-check"
 [envelope]
 speeds_kmh = [60, 80]
 loads = ["AW0", "AW3"]
+positions = 2
 certify = 0
 refine = false
 [search]
@@ -84,25 +85,30 @@ fn section_equals_sleeper_noise_and_resumes() {
     let table = std::fs::read_to_string(sd.join("tables/a_noise.csv")).unwrap();
     let rows = csv_rows(&table);
     let head = &rows[0];
+    use sleeper_spacing::study::report::commands::csv::{NOISE_CASE_HEADER, NOISE_HEADER};
     assert_eq!(
-        head[..6].join(","),
+        head[..2].join(","),
         sleeper_spacing::study::report::noise::NOISE_TABLE_HEAD
     );
-    let n_head = sleeper_spacing::study::report::commands::csv::NOISE_HEADER;
-    assert_eq!(head[6..16].join(","), n_head);
+    assert_eq!(
+        head[2..16].join(","),
+        format!("{NOISE_HEADER},{NOISE_CASE_HEADER}")
+    );
     assert_eq!(head[16], "a_weighting_db");
     let body = &rows[1..];
     assert_eq!(body.len(), 2 * 5, "two counts × five bands");
-    let bands: Vec<&str> = body[..5].iter().map(|r| r[6].as_str()).collect();
+    let bands: Vec<&str> = body[..5].iter().map(|r| r[2].as_str()).collect();
     assert_eq!(bands, ["630", "800", "1000", "1250", "1600"]);
     for count in body.chunks(5) {
-        let (n, speed, load) = (&count[0][1], &count[0][2], &count[0][3]);
+        let (n, speed, load) = (&count[0][1], &count[0][12], &count[0][13]);
         let hand = noise_by_hand(&study, n, speed, load);
+        assert_eq!(hand.len(), count.len());
         for (r, h) in count.iter().zip(&hand) {
-            assert_eq!(r[6..16], h[..], "N = {n} at {speed} km/h, {load}");
+            assert_eq!(r[2..16], h[..], "N = {n} at {speed} km/h, {load}");
         }
-        // the worst case: no other speed and load of the envelope is louder
-        let worst: f64 = count[0][15].parse().unwrap();
+        // the worst case: no other speed and load of the envelope is louder (each by hand is
+        // the worst over the two car positions)
+        let worst: f64 = count[0][11].parse().unwrap();
         for v in ["60", "80"] {
             for l in ["AW0", "AW3"] {
                 let other: f64 = noise_by_hand(&study, n, v, l)[0][9].parse().unwrap();
@@ -110,7 +116,7 @@ fn section_equals_sleeper_noise_and_resumes() {
             }
         }
         // the radiation table acts: σ at 1000 Hz is its value 1.0 (log-log between pairs)
-        let s1000: f64 = count[2][10].parse().unwrap();
+        let s1000: f64 = count[2][6].parse().unwrap();
         assert!((s1000 - 1.0).abs() < 1e-12, "σ(1000) = {s1000}");
     }
     let md = std::fs::read_to_string(sd.join("report.md")).unwrap();

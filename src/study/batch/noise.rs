@@ -11,14 +11,14 @@
 
 use rayon::prelude::*;
 
-use crate::design::noise::{noise_bands, noise_spectra};
-use crate::design::objective::Envelope;
+use crate::design::noise::noise_bands;
+use crate::design::objective::{worst_noise, Envelope};
 use crate::design::pattern::PatternCase;
 use crate::error::{Error, Result};
 use crate::physics::model::Model;
 use crate::physics::noise::NoiseSettings;
 use crate::study::analysis;
-use crate::study::results::{line_loads, NoiseCase, NoiseCaseFile, StudyResults};
+use crate::study::results::{NoiseCase, NoiseCaseFile, StudyResults};
 
 use super::cases::stop_if_cancelled;
 use super::store::{Kind, Store};
@@ -31,17 +31,24 @@ pub type NoiseChecks = (
     Vec<(usize, usize, NoiseCase, NoiseCase)>,
 );
 
-/// One noise case to find or compute: its line type, the model it runs on (the count set, or
-/// a pattern winner's positions), its file and fingerprint.
+/// One noise case to find or compute: its line type, the model and envelope it runs on (the
+/// count set, or a pattern winner's positions; the car positions of a pattern comparison),
+/// its file and fingerprint.
 struct Job<'a> {
     line: usize,
     model: Model,
+    env: Envelope,
     kind: Kind<'a>,
     fingerprint: String,
 }
 
 /// Every noise case the finished study asks for, from the store or computed (in parallel,
 /// once per fingerprint) and saved. Empty without `[noise]`.
+///
+/// A pattern winner's car stands at `envelope.track_positions` positions along the track
+/// (over whole cells of the pattern, as its search); the regular layout it is compared with
+/// at as many positions across one bay, its period (so each layout's worst case is over
+/// every car position of its own track).
 pub(super) fn noise_checks(
     store: &Store,
     results: &StudyResults,
@@ -52,21 +59,24 @@ pub(super) fn noise_checks(
     let Some(settings) = &s.noise else {
         return Ok((Vec::new(), Vec::new()));
     };
-    let regular = |line: usize, n: usize| {
-        let kind = Kind::Noise { n };
+    let count_model = |n: usize| {
         let mut model = s.model.clone();
         model.layout.sleepers = n;
         model.layout.positions_m = None;
-        Job {
-            line,
-            model,
-            fingerprint: kind.fingerprint(s, line),
-            kind,
-        }
+        model
     };
     let mut jobs: Vec<Job> = analysis::noise_cases(results)
         .into_iter()
-        .map(|(li, n)| regular(li, n))
+        .map(|(line, n)| {
+            let kind = Kind::Noise { n };
+            Job {
+                line,
+                model: count_model(n),
+                env: s.line_types[line].envelope.clone(),
+                fingerprint: kind.fingerprint(s, line),
+                kind,
+            }
+        })
         .collect();
     let top = jobs.len();
     let pairs = analysis::pattern_noise_cases(results, patterns);
@@ -75,24 +85,38 @@ pub(super) fn noise_checks(
             continue;
         };
         let n = c.result.sleepers;
-        jobs.push(regular(li, n));
+        let env = &s.line_types[li].envelope;
+        let regular = Kind::PatternNoise {
+            spec: &c.spec,
+            n,
+            positions_m: None,
+        };
+        let mut across_bay = env.clone();
+        across_bay.positions = env.track_positions;
+        jobs.push(Job {
+            line: li,
+            model: count_model(n),
+            env: across_bay,
+            fingerprint: regular.fingerprint(s, li),
+            kind: regular,
+        });
         let positions = &c.result.positions_m;
         let kind = Kind::PatternNoise {
             spec: &c.spec,
             n,
-            positions_m: positions,
+            positions_m: Some(positions),
         };
-        let mut model = s.model.clone();
-        model.layout.sleepers = n;
+        let mut model = count_model(n);
         model.layout.positions_m = Some(positions.clone());
         jobs.push(Job {
             line: li,
             model,
+            env: env.clone(),
             fingerprint: kind.fingerprint(s, li),
             kind,
         });
     }
-    let done = run_jobs(store, settings, results, &jobs, progress)?;
+    let done = run_jobs(store, settings, &jobs, progress)?;
     let cases = jobs[..top]
         .iter()
         .zip(&done)
@@ -114,7 +138,6 @@ pub(super) fn noise_checks(
 fn run_jobs(
     store: &Store,
     settings: &NoiseSettings,
-    results: &StudyResults,
     jobs: &[Job],
     progress: &dyn Progress,
 ) -> Result<Vec<NoiseCase>> {
@@ -140,9 +163,7 @@ fn run_jobs(
                 Some(f) => f.case,
                 None => {
                     stop_if_cancelled(progress)?;
-                    let line = &results.lines[j.line].line;
-                    let loads = line_loads(s, line);
-                    worst_case(&j.model, settings, &line.envelope, &loads)?
+                    worst_case(&j.model, settings, &j.env)?
                 }
             };
             for o in same {
@@ -169,40 +190,21 @@ fn run_jobs(
         .collect()
 }
 
-/// The worst A-weighted case of `model` over the envelope's speeds and loads (`loads` by
-/// name), with the car at the model's vehicle position.
-fn worst_case(
-    model: &Model,
-    settings: &NoiseSettings,
-    env: &Envelope,
-    loads: &[String],
-) -> Result<NoiseCase> {
+/// The worst A-weighted case of `model` over the envelope (every speed × load × car position
+/// × fleet car, [`worst_noise`]); the envelope's load weights are left out (they weight the
+/// objective's mean over loads; the section reports the worst load).
+fn worst_case(model: &Model, settings: &NoiseSettings, env: &Envelope) -> Result<NoiseCase> {
     let band = settings.band_hz.unwrap_or(env.band_hz);
     let bands = noise_bands(model, band, "noise.band_hz")?;
-    let speeds: Vec<f64> = env.speeds_kmh.iter().map(|v| v / 3.6).collect();
-    let x_v = model.vehicle_x();
-    let mut best: Option<NoiseCase> = None;
-    for name in loads {
-        let load = model.load(name)?.clone();
-        let spectra = noise_spectra(model, settings, x_v, &load, &speeds, &bands, env.df_hz)?;
-        for (v, sp) in env.speeds_kmh.iter().zip(spectra) {
-            let louder = best
-                .as_ref()
-                .is_none_or(|b| sp.total_lwa_db > b.spectrum.total_lwa_db);
-            if louder {
-                best = Some(NoiseCase {
-                    sleepers: model.layout.sleepers,
-                    speed_kmh: *v,
-                    load: load.name.clone(),
-                    position_m: x_v,
-                    vehicle: None,
-                    spectrum: sp,
-                });
-            }
-        }
-    }
-    best.ok_or_else(|| Error::Failure {
-        what: "noise",
-        detail: "the envelope has no speed or load".into(),
+    let mut env = env.clone();
+    env.load_weights.clear();
+    let w = worst_noise(model, settings, &env, &bands)?;
+    Ok(NoiseCase {
+        sleepers: model.layout.sleepers,
+        speed_kmh: w.speed_kmh,
+        load: w.load,
+        position_offset_m: w.position_offset_m,
+        vehicle: w.vehicle,
+        spectrum: w.spectrum,
     })
 }

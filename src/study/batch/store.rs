@@ -71,12 +71,16 @@ pub enum Kind<'a> {
     /// type's name: line types of one envelope share the case).
     Noise { n: usize },
     /// The sound power of a pattern winner ([`NoiseCaseFile`]):
-    /// `noise/pattern-<family>-<N>.json`. Fingerprint: the regular count's noise fingerprint
-    /// and the winner's sleeper positions (their bits).
+    /// `noise/pattern-<family>-<N>.json`, its car at the pattern's positions along the track;
+    /// or (`positions_m` `None`) of the regular layout it is compared with,
+    /// `noise/regular-<family>-<N>.json`, its car at as many positions across one bay.
+    /// Fingerprint: the regular count's noise fingerprint and the winner's sleeper positions
+    /// (their bits), or the number of positions (not the family: the regular case of a count
+    /// is shared by the families).
     PatternNoise {
         spec: &'a PatternSpec,
         n: usize,
-        positions_m: &'a [f64],
+        positions_m: Option<&'a [f64]>,
     },
 }
 
@@ -98,8 +102,17 @@ impl Kind<'_> {
                 case.sleepers
             )),
             Kind::Noise { n } => Path::new("noise").join(format!("{n:06}.json")),
-            Kind::PatternNoise { spec, n, .. } => {
-                Path::new("noise").join(format!("pattern-{}-{n}.json", label(spec)))
+            Kind::PatternNoise {
+                spec,
+                n,
+                positions_m,
+            } => {
+                let which = if positions_m.is_some() {
+                    "pattern"
+                } else {
+                    "regular"
+                };
+                Path::new("noise").join(format!("{which}-{}-{n}.json", label(spec)))
             }
         }
     }
@@ -145,8 +158,16 @@ impl Kind<'_> {
             }
             Kind::PatternNoise { n, positions_m, .. } => {
                 let regular = Kind::Noise { n: *n }.fingerprint(s, line);
-                let bits: Vec<u64> = positions_m.iter().map(|x| x.to_bits()).collect();
-                serde_json::to_string(&(regular, bits))
+                match positions_m {
+                    Some(xs) => {
+                        let bits: Vec<u64> = xs.iter().map(|x| x.to_bits()).collect();
+                        serde_json::to_string(&(regular, bits))
+                    }
+                    None => {
+                        let count = s.line_types[line].envelope.track_positions;
+                        serde_json::to_string(&(regular, "regular", count))
+                    }
+                }
             }
         };
         fnv1a_hex(&json.unwrap_or_default())

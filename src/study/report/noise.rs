@@ -13,10 +13,10 @@ use crate::study::report::plot::{line_chart, LineChart, Scale, Series, SeriesSty
 use crate::study::results::{LineResult, NoiseCase, NoiseSection};
 
 /// The first columns of `tables/<line>_noise.csv`; the rest are `sleeper noise`'s
-/// ([`crate::study::report::commands::csv::NOISE_HEADER`]), in its order, then the
+/// ([`crate::study::report::commands::csv::NOISE_HEADER`], then
+/// [`crate::study::report::commands::csv::NOISE_CASE_HEADER`]), in its order, then the
 /// A-weighting of the band.
-pub const NOISE_TABLE_HEAD: &str =
-    "rank,sleepers,worst_speed_kmh,worst_load,worst_position_m,worst_vehicle";
+pub const NOISE_TABLE_HEAD: &str = "rank,sleepers";
 
 /// The header of `tables/<line>_pattern_noise.csv`.
 pub const PATTERN_NOISE_HEADER: &str = "family,sleepers,uniform_lwa_db,pattern_lwa_db,gain_dba,\
@@ -41,16 +41,19 @@ fn db(x: Option<f64>) -> String {
     x.map_or_else(|| "–".to_string(), |v| format!("{v:.1}"))
 }
 
-/// The worst case in words: `80 km/h, AW3, car at 25.00 m` (and the fleet car).
+/// The worst case in words: `80 km/h, AW3, car offset +0.27 m` (or `mean over positions`),
+/// and the fleet car.
 fn case_words(c: &NoiseCase) -> String {
-    let car = c
-        .vehicle
-        .as_ref()
-        .map_or_else(String::new, |v| format!(", car `{v}`"));
-    format!(
-        "{} km/h, {}, car at {:.2} m{car}",
-        c.speed_kmh, c.load, c.position_m
-    )
+    let car = if c.vehicle.is_empty() {
+        String::new()
+    } else {
+        format!(", car `{}`", c.vehicle)
+    };
+    let at = c.position_offset_m.map_or_else(
+        || "mean over positions".to_string(),
+        |x| format!("car offset {x:+.3} m"),
+    );
+    format!("{} km/h, {}, {at}{car}", c.speed_kmh, c.load)
 }
 
 /// The section (nothing without `[noise]`): what is computed, the totals per count, the
@@ -66,7 +69,8 @@ pub fn section(s: &mut String, l: &LineResult) {
         s,
         "The sound power of one rail and its sleepers (MODEL.md §10), dB re 1 pW per \
 one-third-octave band over {lo}–{hi} Hz, of the top {} counts of the ranking, each at its worst \
-A-weighted case over the line type's speeds and loads: the rail from its velocity integrated \
+A-weighted case over the line type's envelope (every speed, load, car position and fleet car; \
+the offset is the car's from the model's vehicle position): the rail from its velocity integrated \
 along the rail `I_v` and its radiation ratio, the sleepers from their velocities (on a support \
 with a sleeper mass only). The decay-rate estimate `(8.686/Δ)·Σ⟨v_j²⟩` (TWINS-style, with the \
 track's EN 15461 decay `Δ`) is shown beside the rail for comparison only: on a discretely \
@@ -160,13 +164,16 @@ fn spectrum_table(s: &mut String, sec: &NoiseSection) {
 }
 
 /// `tables/<line>_noise.csv`: one row per count (rank order) and band, [`NOISE_TABLE_HEAD`]
-/// then `sleeper noise`'s columns at the worst case, then `a_weighting_db`. `None` without
+/// then `sleeper noise`'s columns at the worst case (its speed and load), then
+/// `a_weighting_db`. `None` without
 /// `[noise]`.
 pub fn noise_csv(l: &LineResult) -> Option<String> {
     let sec = l.noise.as_ref()?;
+    use crate::study::report::commands::csv::{NOISE_CASE_HEADER, NOISE_HEADER};
     let header = NOISE_TABLE_HEAD
         .split(',')
-        .chain(crate::study::report::commands::csv::NOISE_HEADER.split(','))
+        .chain(NOISE_HEADER.split(','))
+        .chain(NOISE_CASE_HEADER.split(','))
         .chain(std::iter::once("a_weighting_db"));
     let mut t = Table::new(header);
     for (k, c) in sec.cases.iter().enumerate() {
@@ -174,10 +181,6 @@ pub fn noise_csv(l: &LineResult) -> Option<String> {
             t.row([
                 (k + 1).to_string(),
                 c.sleepers.to_string(),
-                c.speed_kmh.to_string(),
-                c.load.clone(),
-                c.position_m.to_string(),
-                c.vehicle.clone().unwrap_or_default(),
                 b.band_hz.to_string(),
                 b.rail_velocity_integral_m3_per_s2.to_string(),
                 b.rail_velocity_m2_per_s2.to_string(),
@@ -188,6 +191,10 @@ pub fn noise_csv(l: &LineResult) -> Option<String> {
                 opt(b.sleeper_lw_db),
                 b.total_lw_db.to_string(),
                 c.spectrum.total_lwa_db.to_string(),
+                c.speed_kmh.to_string(),
+                c.load.clone(),
+                opt(c.position_offset_m),
+                c.vehicle.clone(),
                 b.a_weighting_db.to_string(),
             ]);
         }
