@@ -18,6 +18,13 @@ use crate::study::results::{LineResult, NoiseCase, NoiseSection};
 /// A-weighting of the band.
 pub const NOISE_TABLE_HEAD: &str = "rank,sleepers";
 
+/// `sleeper noise`'s columns, in its order (its `NOISE_HEADER` then `NOISE_CASE_HEADER`,
+/// written out here because the commands' module renders through this folder's Markdown;
+/// `tests/study/noise_report.rs` checks that they are the command's).
+pub const SLEEPER_NOISE_COLUMNS: &str = "band_hz,rail_velocity_integral_m3_per_s2,\
+rail_velocity_m2_per_s2,decay_db_per_m,sigma_rail,rail_lw_db,rail_lw_decay_db,sleeper_lw_db,\
+total_lw_db,total_lwa_db,worst_speed_kmh,worst_load,worst_position_offset_m,worst_vehicle";
+
 /// The header of `tables/<line>_pattern_noise.csv`.
 pub const PATTERN_NOISE_HEADER: &str = "family,sleepers,uniform_lwa_db,pattern_lwa_db,gain_dba,\
 uniform_speed_kmh,uniform_load,pattern_speed_kmh,pattern_load";
@@ -169,11 +176,9 @@ fn spectrum_table(s: &mut String, sec: &NoiseSection) {
 /// `[noise]`.
 pub fn noise_csv(l: &LineResult) -> Option<String> {
     let sec = l.noise.as_ref()?;
-    use crate::study::report::commands::csv::{NOISE_CASE_HEADER, NOISE_HEADER};
     let header = NOISE_TABLE_HEAD
         .split(',')
-        .chain(NOISE_HEADER.split(','))
-        .chain(NOISE_CASE_HEADER.split(','))
+        .chain(SLEEPER_NOISE_COLUMNS.split(','))
         .chain(std::iter::once("a_weighting_db"));
     let mut t = Table::new(header);
     for (k, c) in sec.cases.iter().enumerate() {
