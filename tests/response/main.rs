@@ -9,5 +9,6 @@ mod contact_filter;
 mod coupled;
 mod decay;
 mod noise;
+mod noise_statistic;
 mod structure;
 mod wheel_roughness;
