@@ -179,6 +179,7 @@ fn noise_velocities_take_the_wheel_term() {
             threads: None,
         })
         .unwrap()
+        .spectrum
         .bands[0]
     };
     let row = run(&model);

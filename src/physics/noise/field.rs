@@ -221,6 +221,7 @@ impl NoiseField {
         let omega = 2.0 * PI * f;
         let ar: [[C64; 4]; 4] = std::array::from_fn(|i| std::array::from_fn(|j| rows[j][i]));
         let seat_ratio = self.support.sleeper_transmissibility(omega);
+        let grams = self.grams(rows, seat_ratio);
         let mut out = Vec::with_capacity(self.loads.len() * speeds.len());
         for load in &self.loads {
             let aw = load.wheelset_receptance(omega)?;
@@ -234,7 +235,7 @@ impl NoiseField {
                         frequency_hz: f,
                         detail: format!("singular coupled matrix for load {}", load.name),
                     })?;
-                out.push(self.sums(rows, &fj, seat_ratio));
+                out.push(Self::sums(&grams, &fj));
             }
         }
         if self.wheel.is_some() {
@@ -250,7 +251,7 @@ impl NoiseField {
                             frequency_hz: f,
                             detail: format!("singular coupled matrix for load {}", load.name),
                         })?;
-                    for (a, s) in acc.iter_mut().zip(self.sums(rows, &fj, seat_ratio)) {
+                    for (a, s) in acc.iter_mut().zip(Self::sums(&grams, &fj)) {
                         *a += s;
                     }
                 }
@@ -261,25 +262,60 @@ impl NoiseField {
     }
 
     /// `[Σ_x w|u|², Σ_j|u_j|², Σ_i|u_s,i|²]` of the rail displacement `u(x) = −Σ_j α(x,
-    /// x_j)·F_j` under the contact forces `fj` (`rows[j][t] = α(x_t, x_j)`; the sleepers through
-    /// the transmissibility `seat_ratio`).
-    fn sums(&self, rows: &[Vec<C64>], fj: &[C64; 4], seat_ratio: Option<C64>) -> [f64; 3] {
+    /// x_j)·F_j` under the contact forces `fj`, as the quadratic forms `F^H·M·F` of
+    /// [`NoiseField::grams`] (`M` of this frequency, the same for every load and speed).
+    fn sums(grams: &[Gram; 3], fj: &[C64; 4]) -> [f64; 3] {
+        grams.map(|m| {
+            let mut acc = 0.0;
+            for j in 0..4 {
+                let mf: C64 = (0..4).map(|k| m[j][k] * fj[k]).sum();
+                acc += (fj[j].conj() * mf).re;
+            }
+            acc
+        })
+    }
+
+    /// The Hermitian 4×4 matrices `M_jk = Σ_t w_t·conj(α(x_t, x_j))·α(x_t, x_k)` of the rail
+    /// grid (trapezoid weights), the wheel points (weight 1) and the rail seats (weight
+    /// `|u_s/u_r|²` of `seat_ratio`; zero without a sleeper layer), from `rows[j][t] = α(x_t,
+    /// x_j)`: `|Σ_j α_j F_j|²` summed over the points is `F^H·M·F`, so the sums over the
+    /// points are formed once per frequency, not once per load and speed.
+    fn grams(&self, rows: &[Vec<C64>], seat_ratio: Option<C64>) -> [Gram; 3] {
         let g0 = 4 + self.grid_w.len();
-        let u2 = |t: usize| -> f64 { (0..4).map(|j| -rows[j][t] * fj[j]).sum::<C64>().norm_sqr() };
-        let wheels: f64 = (0..4).map(u2).sum();
-        let rail: f64 = self
-            .grid_w
-            .iter()
-            .enumerate()
-            .map(|(i, w)| w * u2(4 + i))
-            .sum();
+        let gram = |points: &mut dyn Iterator<Item = (usize, f64)>| -> Gram {
+            let mut m = [[C64::new(0.0, 0.0); 4]; 4];
+            for (t, w) in points {
+                let a: [C64; 4] = std::array::from_fn(|j| rows[j][t]);
+                for j in 0..4 {
+                    let wa = a[j].conj() * w;
+                    for k in j..4 {
+                        m[j][k] += wa * a[k];
+                    }
+                }
+            }
+            for j in 0..4 {
+                m[j][j].im = 0.0;
+                for k in 0..j {
+                    m[j][k] = m[k][j].conj();
+                }
+            }
+            m
+        };
+        let rail = gram(&mut self.grid_w.iter().enumerate().map(|(i, &w)| (4 + i, w)));
+        let wheels = gram(&mut (0..4).map(|t| (t, 1.0)));
         let seats = match seat_ratio {
-            Some(t) => t.norm_sqr() * (0..self.seats).map(|i| u2(g0 + i)).sum::<f64>(),
-            None => 0.0,
+            Some(r) => {
+                let w = r.norm_sqr();
+                gram(&mut (0..self.seats).map(|i| (g0 + i, w)))
+            }
+            None => [[C64::new(0.0, 0.0); 4]; 4],
         };
         [rail, wheels, seats]
     }
 }
+
+/// A Hermitian 4×4 matrix of [`NoiseField::grams`].
+type Gram = [[C64; 4]; 4];
 
 /// The uniform grid of a band `(centre, lo, hi)` with step at most `df_hz`: `lo + i·d`,
 /// `d = (hi − lo)/n`, `n = ⌈(hi − lo)/df⌉` (at least 2), `i = 0..=n`.
