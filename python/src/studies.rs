@@ -40,12 +40,13 @@ pub const ENVELOPE_KEYS: [&str; 17] = [
     "vehicles",
 ];
 
-const STATISTICS: [(&str, Statistic); 5] = [
+const STATISTICS: [(&str, Statistic); 6] = [
     ("peak", Statistic::Peak),
     ("band-rms", Statistic::BandRms),
     ("velocity-peak", Statistic::VelocityPeak),
     ("acceleration-peak", Statistic::AccelerationPeak),
     ("third-octave-max", Statistic::ThirdOctaveMax),
+    ("sound-power-a", Statistic::SoundPowerA),
 ];
 
 /// The envelope overrides from `kw` (`None` values: the study's), over `study`.

@@ -175,6 +175,7 @@ fn envelope_flag(field: &str, certify_given: bool) -> &'static str {
         "samples" => "--samples",
         "vehicles" => "--vehicles",
         "load_weights" => "envelope.load_weights",
+        "noise.band_hz" => "noise.band_hz",
         "track_positions" => "--track-positions",
         "track_span_m" => "--track-span",
         "certify" if certify_given => "--certify",
@@ -241,6 +242,16 @@ pub fn envelope_with(a: &EnvelopeRequest, base: &Envelope, model: &Model) -> Res
         env.band_hz = parse_band("--band", s)?;
     }
     apply_plain(a, &mut env);
+    // the noise statistic reads the study's `[noise]` (its defaults without the table)
+    env.noise = if env.statistic.is_noise() {
+        let settings = a
+            .study
+            .noise_settings()
+            .map_err(|e| crate::api::checks::text_error("--study", &e.to_string()))?;
+        Some(settings.unwrap_or_default())
+    } else {
+        None
+    };
     env.validate(model, "")
         .map_err(|e| renamed(envelope_flag(&e.field, a.certify.is_some()), &e))?;
     Ok(env)

@@ -176,6 +176,9 @@ pub enum StatisticArg {
     AccelerationPeak,
     /// Largest one-third-octave band mean square, m².
     ThirdOctaveMax,
+    /// The worst A-weighted sound power of rail and sleepers, dB(A) re 1 pW (the study's
+    /// `[noise]`).
+    SoundPowerA,
 }
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]

@@ -38,6 +38,7 @@ fn envelope_request(a: &EnvelopeArgs, study: StudySpec) -> EnvelopeRequest {
             StatisticArg::VelocityPeak => Statistic::VelocityPeak,
             StatisticArg::AccelerationPeak => Statistic::AccelerationPeak,
             StatisticArg::ThirdOctaveMax => Statistic::ThirdOctaveMax,
+            StatisticArg::SoundPowerA => Statistic::SoundPowerA,
         }),
         no_refine: a.no_refine,
         certify: a.certify,

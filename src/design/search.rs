@@ -270,7 +270,8 @@ impl DesignCost<'_> {
     }
 
     /// Objective at a point, with a smooth penalty outside the bounds (Nelder–Mead may step
-    /// out; the model is evaluated at the clamped point).
+    /// out; the model is evaluated at the clamped point): `value·(1 + p)`, or `value + 10·p`
+    /// dB for a dB statistic, `p` the distance outside in bound widths.
     fn penalised(&self, x: &[f64]) -> Result<f64> {
         let r = self.ev.evaluate(&self.model_at(x))?;
         let mut penalty = 0.0;
@@ -278,6 +279,11 @@ impl DesignCost<'_> {
             let (lo, hi) = v.bounds();
             let out = (lo - xi).max(0.0) + (xi - hi).max(0.0);
             penalty += out / (hi - lo);
+        }
+        if self.ev.envelope().statistic.is_db() {
+            // a level: the penalty adds dB (10 dB per bound width outside), since a ratio
+            // of levels means nothing
+            return Ok(r.value + 10.0 * penalty);
         }
         Ok(r.value * (1.0 + penalty))
     }

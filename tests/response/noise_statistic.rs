@@ -143,3 +143,145 @@ fn mean_over_positions_is_an_energy_mean() {
     let worst_single = hand.iter().map(|h| h.5).fold(f64::NEG_INFINITY, f64::max);
     assert!(w.total_lwa_db <= worst_single + 1e-12);
 }
+
+/// The statistic `sound-power-a` through the evaluator: one case is `sleeper noise`'s
+/// `total_lwa_db` bit for bit, and over speeds and loads the value is the largest of the
+/// per-case levels (`grid[p][l][s]`), each the worst_noise case's; no bound.
+#[test]
+fn statistic_is_the_noise_total() {
+    use sleeper_spacing::api::{noise, NoiseRequest};
+    use sleeper_spacing::design::objective::{Evaluator, Statistic};
+    use sleeper_spacing::study::spec::StudySpec;
+    let model = Model::default();
+    let one = Envelope {
+        statistic: Statistic::SoundPowerA,
+        speeds_kmh: vec![80.0],
+        loads: vec!["AW3".into()],
+        noise: Some(NoiseSettings::default()),
+        ..Envelope::default()
+    };
+    let r = Evaluator::new(&model, &one)
+        .expect("evaluator")
+        .evaluate_count(91)
+        .expect("evaluate");
+    let cli = noise(&NoiseRequest {
+        study: StudySpec::default(),
+        sleepers: 91,
+        speed_kmh: 80.0,
+        load: "AW3".into(),
+        threads: None,
+    })
+    .expect("noise");
+    assert_eq!(r.value.to_bits(), cli.total_lwa_db.to_bits());
+    assert_eq!(r.worst_upper_bound, None);
+    let env = Envelope {
+        speeds_kmh: vec![40.0, 80.0],
+        loads: vec!["AW0".into(), "AW3".into()],
+        band_hz: [800.0, 1250.0],
+        df_hz: 4.0,
+        ..one
+    };
+    let r = Evaluator::new(&model, &env)
+        .expect("evaluator")
+        .evaluate_count(91)
+        .expect("evaluate");
+    let mut m91 = model.clone();
+    m91.layout.sleepers = 91;
+    let bands = noise_bands(&m91, env.band_hz, "envelope.band_hz").expect("bands");
+    let w = worst_noise(&m91, &NoiseSettings::default(), &env, &bands).expect("worst");
+    let flat: Vec<f64> = r.grid[0].iter().flatten().copied().collect();
+    let cases: Vec<f64> = w.cases.iter().map(|c| c.total_lwa_db).collect();
+    assert_eq!(flat, cases);
+    let max = flat.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    assert_eq!(r.value.to_bits(), max.to_bits());
+    assert_eq!(
+        (r.worst.load.as_str(), r.worst.speed_kmh),
+        (w.load.as_str(), w.speed_kmh)
+    );
+}
+
+/// dB arithmetic of a dB statistic: the margin is added in dB (a level just inside and
+/// just outside 0.5 dB of the best), a pattern's gain is the difference of the levels; the
+/// linear statistics keep the ratio forms.
+#[test]
+fn margins_and_gains_are_in_db() {
+    use sleeper_spacing::design::objective::Statistic;
+    let s = Statistic::SoundPowerA;
+    let limit = s.within(100.0, 0.5);
+    // just inside and just outside 0.5 dB of the best
+    assert!(100.49 <= limit);
+    assert!(100.51 > limit);
+    assert!((s.gain_db(101.0, 99.5) - 1.5).abs() < 1e-12);
+    assert!((Statistic::Peak.within(2.0, 0.1) - 2.2).abs() < 1e-12);
+    assert!((Statistic::Peak.gain_db(10.0, 1.0) - 10.0).abs() < 1e-12);
+    assert!((Statistic::BandRms.gain_db(10.0, 1.0) - 20.0).abs() < 1e-12);
+    assert_eq!(s.unit(), "db_a_re_1pw");
+    assert_eq!(s.unit_label(), "dB(A) re 1 pW");
+}
+
+/// Bad inputs with the noise statistic are refused naming the key or flag, exit 2, nothing
+/// on stdout: `--certify` (no bound is derived), a relative `margin` (the rule is
+/// `margin_db`), `margin_db` with a linear statistic, load weights, and the time-domain
+/// check.
+#[test]
+fn bad_inputs_are_refused() {
+    let d = crate::common::scratch("noise_statistic", "bad");
+    let write = |name: &str, text: &str| {
+        let p = d.join(name);
+        std::fs::write(&p, text).expect("write study");
+        p.to_string_lossy().into_owned()
+    };
+    let env = "[envelope]\nstatistic = \"sound_power_a\"\nspeeds_kmh = [80.0]\n";
+    let margin = write(
+        "margin.toml",
+        &format!("{env}[[line_types]]\nname = \"a\"\nmargin = 0.2\n"),
+    );
+    let margin_db = write(
+        "margin_db.toml",
+        "[[line_types]]\nname = \"a\"\nmargin_db = 0.5\n",
+    );
+    let weights = write(
+        "weights.toml",
+        &format!("{env}loads = [\"AW0\", \"AW3\"]\nload_weights = [1.0, 1.0]\n"),
+    );
+    let td = write(
+        "td.toml",
+        &format!("{env}[verify]\ntime_domain = {{ realisations = 1 }}\n"),
+    );
+    for (args, name) in [
+        (
+            vec![
+                "sweep",
+                "--sleepers",
+                "90..91",
+                "--statistic",
+                "sound-power-a",
+                "--certify",
+                "0.01",
+            ],
+            "--certify",
+        ),
+        (
+            vec!["sweep", "--sleepers", "90..91", "--study", &margin],
+            "line_types[0].margin",
+        ),
+        (
+            vec!["sweep", "--sleepers", "90..91", "--study", &margin_db],
+            "line_types[0].margin_db",
+        ),
+        (
+            vec!["sweep", "--sleepers", "90..91", "--study", &weights],
+            "load_weights",
+        ),
+        (
+            vec!["sweep", "--sleepers", "90..91", "--study", &td],
+            "verify.time_domain",
+        ),
+    ] {
+        let (code, out, err) = crate::common::sleeper(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(out.is_empty(), "{args:?}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.contains(name), "{args:?}: {err}");
+    }
+}

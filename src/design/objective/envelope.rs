@@ -82,6 +82,13 @@ pub struct Envelope {
     /// stays valid without the key.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub certify: Option<f64>,
+    /// The `[noise]` settings the noise statistic reads (MODEL.md §10,
+    /// [`crate::physics::noise::NoiseSettings`]): set from the study's `[noise]` table (its
+    /// defaults without one) where the statistic is `sound_power_a`, and none for the other
+    /// statistics. Not a key of `[envelope]` (`[noise]` gives it); serialised only when set,
+    /// so it enters a case's fingerprint exactly where it acts.
+    #[serde(skip_deserializing, skip_serializing_if = "Option::is_none")]
+    pub noise: Option<crate::physics::noise::NoiseSettings>,
 }
 
 /// The tolerance the certified worst case is meant to run at ([`Envelope::certify`]): 1 %.
@@ -114,6 +121,7 @@ impl Default for Envelope {
             track_positions: 16,
             track_span_m: None,
             certify: None,
+            noise: None,
         }
     }
 }
@@ -130,6 +138,7 @@ impl Envelope {
         self.validate_grid(prefix)?;
         rules::count_in(format!("{prefix}positions"), self.positions, 64)?;
         self.validate_certify(model, prefix)?;
+        self.validate_noise(model, prefix)?;
         let track = PositionLayout::Track {
             count: self.track_positions,
             span_m: self.track_span(model),
@@ -351,6 +360,39 @@ impl Envelope {
         Ok(())
     }
 
+    /// The noise statistic's settings: its bands ([`Envelope::noise_bands`]) and no load
+    /// weights (a weighted mean of levels is not derived).
+    fn validate_noise(&self, model: &Model, prefix: &str) -> std::result::Result<(), InvalidInput> {
+        if !self.statistic.is_noise() {
+            return Ok(());
+        }
+        if !self.load_weights.is_empty() {
+            return Err(InvalidInput::new(
+                format!("{prefix}load_weights"),
+                "is not taken by the noise statistic sound-power-a (the worst case over \
+                 loads; a weighted mean of levels is not derived): drop the key",
+                format!("{:?}", self.load_weights),
+            ));
+        }
+        self.noise_bands(model, prefix).map(|_| ())
+    }
+
+    /// The one-third-octave bands of the noise statistic for `model`: `[noise] band_hz`, or
+    /// by default the envelope's band ([`crate::design::noise::noise_bands`], whose refusal
+    /// names the key the band came from).
+    pub fn noise_bands(
+        &self,
+        model: &Model,
+        prefix: &str,
+    ) -> std::result::Result<Vec<crate::physics::noise::field::Band>, InvalidInput> {
+        match self.noise.as_ref().and_then(|n| n.band_hz) {
+            Some(b) => crate::design::noise::noise_bands(model, b, "noise.band_hz"),
+            None => {
+                crate::design::noise::noise_bands(model, self.band_hz, &format!("{prefix}band_hz"))
+            }
+        }
+    }
+
     /// The stretch of track the positions along the track cover for `model`, m:
     /// `track_span_m`, or by default [`DEFAULT_TRACK_SPAN_M`] shortened to
     /// `2·(room − TRACK_END_CLEARANCE_M)` (at least 0) when the room — the smallest distance
@@ -381,6 +423,14 @@ impl Envelope {
     /// (`None`: it does): a band statistic, no refinement, or a spectrum whose `n·S_n(n)` is
     /// not known to be non-increasing over the envelope's wavenumbers.
     pub fn why_not_certified(&self, model: &Model) -> Option<String> {
+        if self.statistic.is_noise() {
+            return Some(
+                "no bound is derived for the noise statistic sound-power-a (an energy sum \
+                 over bands at the envelope's grid speeds, not a peak over the continuous \
+                 speed range)"
+                    .into(),
+            );
+        }
         if !self.statistic.is_peak() {
             return Some(format!(
                 "no bound is derived for the statistic {:?} (only the peak statistics)",

@@ -37,6 +37,12 @@ pub struct Evaluator {
     /// The base model's contact filter per load (MODEL.md §10; [`InputFilter::NONE`] by
     /// default).
     pub(super) filters: Vec<InputFilter>,
+    /// The noise statistic's settings and bands (`None` for the other statistics,
+    /// [`super::noise::evaluator_noise`]).
+    pub(super) noise: Option<(
+        crate::physics::noise::NoiseSettings,
+        Vec<crate::physics::noise::field::Band>,
+    )>,
 }
 
 impl Evaluator {
@@ -86,6 +92,7 @@ impl Evaluator {
             .iter()
             .map(|&v_kmh| grid_inputs(base, &filters, env.statistic, &freqs, v_kmh / 3.6))
             .collect();
+        let noise = super::noise::evaluator_noise(base, env)?;
         Ok(Self {
             base: base.clone(),
             env: env.clone(),
@@ -94,6 +101,7 @@ impl Evaluator {
             a_w,
             inputs,
             filters,
+            noise,
         })
     }
 
@@ -140,7 +148,8 @@ impl Evaluator {
         self.evaluate_track_with(model, track, &layout)
     }
 
-    /// The objective on an explicit track with the car positions of `layout`.
+    /// The objective on an explicit track with the car positions of `layout` (for the noise
+    /// statistic, [`super::noise`]'s path).
     ///
     /// One track plan holds every position's wheels and observation point
     /// ([`MultiCoupled`]), so one factorisation per grid frequency serves every position;
@@ -156,6 +165,10 @@ impl Evaluator {
     ) -> Result<DesignResult> {
         layout.validate("envelope.")?;
         layout.check_geometry(model, "envelope.")?;
+        if let Some(noise) = &self.noise {
+            // the noise statistic: the sound power path (MODEL.md §10)
+            return self.noise_design(model, track, layout, noise);
+        }
         let a = model.layout.spacing();
         let offsets = layout.offsets(a);
         let np = offsets.len();

@@ -259,3 +259,121 @@ fn empty(detail: &str) -> Error {
         detail: format!("empty envelope: {detail}"),
     }
 }
+
+/// The noise statistic's settings and bands of an evaluator (`None` for the other
+/// statistics): the envelope's `[noise]` settings (their defaults where none are set) and
+/// [`Envelope::noise_bands`].
+pub(super) fn evaluator_noise(
+    base: &Model,
+    env: &Envelope,
+) -> Result<Option<(NoiseSettings, Vec<Band>)>> {
+    if !env.statistic.is_noise() {
+        return Ok(None);
+    }
+    let settings = env.noise.clone().unwrap_or_default();
+    let bands = env.noise_bands(base, "envelope.")?;
+    Ok(Some((settings, bands)))
+}
+
+impl Evaluator {
+    /// The noise statistic of a design on `track` with the car at the positions of `layout`
+    /// ([`car_noise`] for the evaluator's car and loads), as a [`DesignResult`]: the value
+    /// the worst A-weighted total, dB(A) re 1 pW; the worst case's frequency the centre of
+    /// its loudest A-weighted band; `grid[p][l][s]` every case's total; no refinements and
+    /// no bound.
+    pub(super) fn noise_design(
+        &self,
+        model: &Model,
+        track: &Track,
+        layout: &PositionLayout,
+        noise: &(NoiseSettings, Vec<Band>),
+    ) -> Result<DesignResult> {
+        let decay = design_decay(model)?;
+        let w = car_noise(&NoiseDesign {
+            model,
+            track,
+            layout,
+            loads: &self.loads,
+            settings: &noise.0,
+            env: &self.env,
+            bands: &noise.1,
+            decay: &decay,
+            vehicle: "",
+        })?;
+        let (nl, ns) = (self.loads.len(), self.env.speeds_kmh.len());
+        let worst_of = |cases: &[NoiseCase]| -> Result<Worst> {
+            let c = cases
+                .iter()
+                .reduce(|a, b| {
+                    if b.total_lwa_db > a.total_lwa_db {
+                        b
+                    } else {
+                        a
+                    }
+                })
+                .ok_or_else(|| empty("no case"))?;
+            Ok(Worst {
+                value: c.total_lwa_db,
+                frequency_hz: f64::NAN,
+                speed_kmh: c.speed_kmh,
+                load: c.load.clone(),
+                position_offset_m: c.position_offset_m,
+                upper_bound: None,
+            })
+        };
+        let per_position: Vec<Worst> = w
+            .cases
+            .chunks(nl * ns)
+            .map(worst_of)
+            .collect::<Result<_>>()?;
+        let grid = w
+            .cases
+            .chunks(nl * ns)
+            .map(|p| {
+                p.chunks(ns)
+                    .map(|l| l.iter().map(|c| c.total_lwa_db).collect())
+                    .collect()
+            })
+            .collect();
+        // the position: the worst case's, or for the mean over positions the loudest
+        // position of the worst (load, speed)
+        let at =
+            |c: &&NoiseCase| c.load == w.load && c.speed_kmh.to_bits() == w.speed_kmh.to_bits();
+        let loudest: Vec<NoiseCase> = w.cases.iter().filter(at).cloned().collect();
+        let position_offset_m = match w.position_offset_m {
+            Some(p) => p,
+            None => worst_of(&loudest)?.position_offset_m,
+        };
+        let frequency_hz = w
+            .spectrum
+            .bands
+            .iter()
+            .reduce(|a, b| {
+                if b.total_lw_db + b.a_weighting_db > a.total_lw_db + a.a_weighting_db {
+                    b
+                } else {
+                    a
+                }
+            })
+            .map_or(f64::NAN, |b| b.band_hz);
+        Ok(DesignResult {
+            sleepers: model.layout.sleepers,
+            spacing_m: model.layout.spacing(),
+            value: w.total_lwa_db,
+            worst: Worst {
+                value: w.total_lwa_db,
+                frequency_hz,
+                speed_kmh: w.speed_kmh,
+                load: w.load.clone(),
+                position_offset_m,
+                upper_bound: None,
+            },
+            per_position,
+            grid,
+            refinements: Vec::new(),
+            dense_fallbacks: 0,
+            robust: None,
+            worst_upper_bound: None,
+        })
+    }
+}

@@ -26,6 +26,11 @@ pub enum Statistic {
     AccelerationPeak,
     /// Largest one-third-octave band mean square of the displacement within the band, m².
     ThirdOctaveMax,
+    /// The A-weighted sound power of one rail and its sleepers (MODEL.md §10), dB(A) re
+    /// 1 pW: the worst over the envelope's grid speeds, loads, car positions and fleet
+    /// ([`crate::design::objective::noise`]). A level in dB: margins, `acceptable` and
+    /// gains are differences in dB, not ratios ([`Statistic::is_db`]).
+    SoundPowerA,
 }
 
 impl Statistic {
@@ -37,6 +42,7 @@ impl Statistic {
             Statistic::VelocityPeak => "m2_per_s2_per_hz",
             Statistic::AccelerationPeak => "m2_per_s4_per_hz",
             Statistic::ThirdOctaveMax => "m2",
+            Statistic::SoundPowerA => "db_a_re_1pw",
         }
     }
 
@@ -48,6 +54,54 @@ impl Statistic {
             Statistic::VelocityPeak => "(m/s)²/Hz",
             Statistic::AccelerationPeak => "(m/s²)²/Hz",
             Statistic::ThirdOctaveMax => "m²",
+            Statistic::SoundPowerA => "dB(A) re 1 pW",
+        }
+    }
+
+    /// The statistic's name as the command line and the Python binding spell it
+    /// (`--statistic`), the study key's value with `-` for `_`.
+    pub fn cli_name(self) -> &'static str {
+        match self {
+            Statistic::Peak => "peak",
+            Statistic::BandRms => "band-rms",
+            Statistic::VelocityPeak => "velocity-peak",
+            Statistic::AccelerationPeak => "acceleration-peak",
+            Statistic::ThirdOctaveMax => "third-octave-max",
+            Statistic::SoundPowerA => "sound-power-a",
+        }
+    }
+
+    /// Whether the value is a level in dB (MODEL.md §10): then two values compare by their
+    /// difference in dB (margins, `acceptable`, gains), never by their ratio, and the
+    /// sound power path of the evaluator computes it ([`Statistic::is_noise`]).
+    pub fn is_db(self) -> bool {
+        matches!(self, Statistic::SoundPowerA)
+    }
+
+    /// Whether the statistic is a sound power (the evaluator's noise path, the `[noise]`
+    /// settings of the envelope).
+    pub fn is_noise(self) -> bool {
+        matches!(self, Statistic::SoundPowerA)
+    }
+
+    /// How much lower `better` is than `worse`, dB: their difference for a dB statistic,
+    /// `20·lg(worse/better)` for an amplitude (`band_rms`, m), `10·lg(worse/better)` for a
+    /// mean-square statistic (a PSD, m²).
+    pub fn gain_db(self, worse: f64, better: f64) -> f64 {
+        match self {
+            Statistic::SoundPowerA => worse - better,
+            Statistic::BandRms => 20.0 * (worse / better).log10(),
+            _ => 10.0 * (worse / better).log10(),
+        }
+    }
+
+    /// The largest value within `margin` of `best`: `best + margin` dB for a dB statistic
+    /// (`margin` in dB), `(1 + margin)·best` otherwise (`margin` a fraction, 0.1 = 10 %).
+    pub fn within(self, best: f64, margin: f64) -> f64 {
+        if self.is_db() {
+            best + margin
+        } else {
+            (1.0 + margin) * best
         }
     }
 
@@ -77,6 +131,8 @@ impl Statistic {
                 .into_iter()
                 .map(|(a, b)| trapezoid(freqs, g, a, b))
                 .fold(0.0, f64::max),
+            // not a statistic of one PSD curve (the evaluator's noise path computes it)
+            Statistic::SoundPowerA => f64::NAN,
         };
         (value, kmax)
     }

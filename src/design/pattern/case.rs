@@ -21,7 +21,9 @@ use crate::physics::track::Track;
 use super::*;
 
 /// Gain of a pattern over the regular layout, dB: `10·log10(uniform/pattern)` for a
-/// mean-square statistic (PSD, m², …), `20·log10` for an amplitude (`band_rms`, m).
+/// mean-square statistic (PSD, m², …), `20·log10` for an amplitude (`band_rms`, m). A
+/// pattern case takes [`crate::design::objective::Statistic::gain_db`], which is this for
+/// those statistics and the difference `uniform − pattern` for a dB statistic.
 pub fn gain_db(uniform: f64, pattern: f64, amplitude: bool) -> f64 {
     let f = if amplitude { 20.0 } else { 10.0 };
     f * (uniform / pattern).log10()
@@ -391,14 +393,15 @@ pub fn pattern_case(
     let objective = PatternObjective::new(&robust, spec.family, n, sampled_search);
     let closure = objective.closure();
     let result = search(spec, n, l, &closure)?;
-    let amplitude = matches!(env.statistic, crate::design::objective::Statistic::BandRms);
+    // the gain in dB: a ratio of powers or amplitudes, or a difference of levels
+    let stat = env.statistic;
     let uniform_value = result.uniform_value.unwrap_or(f64::NAN);
     let regular = layout_from_steps(&vec![0; n], l, spec.resolution_m).positions_m;
     let sampled = PatternObjective::new(&robust, spec.family, n, true);
     let (uniform_robust, pattern_robust, robust_gain_db) = if robust.samples() > 0 {
         let u = sampled.value(&regular)?;
         let p = sampled.value(&result.positions_m)?;
-        let g = gain_db(u.value, p.value, amplitude);
+        let g = stat.gain_db(u.value, p.value);
         (Some(u), Some(p), Some(g))
     } else {
         (None, None, None)
@@ -414,12 +417,12 @@ pub fn pattern_case(
                 .zip(&result.positions_m)
                 .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
             let side = NominalSearch {
-                robust_gain_db: gain_db(u.value, v.value, amplitude),
+                robust_gain_db: stat.gain_db(u.value, v.value),
                 robust: v,
                 result: r,
                 max_shift_m,
             };
-            (Some(gain_db(u.nominal, p.nominal, amplitude)), Some(side))
+            (Some(stat.gain_db(u.nominal, p.nominal)), Some(side))
         }
         _ => (None, None),
     };
@@ -471,7 +474,7 @@ pub fn pattern_case(
             PositionLayout::Track { span_m, .. } => span_m,
             PositionLayout::Bay { .. } => f64::NAN,
         },
-        gain_db: gain_db(uniform_value, result.value, amplitude),
+        gain_db: stat.gain_db(uniform_value, result.value),
         uniform_robust,
         pattern_robust,
         robust_gain_db,
@@ -484,7 +487,7 @@ pub fn pattern_case(
         check_track_positions: e2.track_positions,
         check_uniform,
         check_pattern,
-        check_gain_db: gain_db(check_uniform, check_pattern, amplitude),
+        check_gain_db: stat.gain_db(check_uniform, check_pattern),
         result,
         sampled_search,
         nominal_gain_db,

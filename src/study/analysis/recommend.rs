@@ -91,8 +91,26 @@ pub(super) fn recommend(
     let pick = row(pick).ok_or_else(none)?;
     let l = sweep.rows[0].spacing_m * sweep.rows[0].sleepers as f64;
     let spk = 1000.0 * pick.sleepers as f64 / l;
-    let unit = line.envelope.statistic.unit_label();
-    let mut reason = if pick.sleepers == best.sleepers {
+    let stat = line.envelope.statistic;
+    let unit = stat.unit_label();
+    let mut reason = if pick.sleepers == best.sleepers && stat.is_db() {
+        format!(
+            "{} sleepers (a = {:.3} m) have the lowest worst-case objective, {:.2} {unit}",
+            pick.sleepers, pick.spacing_m, pick.result.value
+        )
+    } else if stat.is_db() {
+        format!(
+            "{} sleepers (a = {:.3} m) are the fewest within the margin: worst case {:.2} {unit}, \
+             {:+.2} dB against the best count {} ({:.2}), saving {:.0} sleepers per km",
+            pick.sleepers,
+            pick.spacing_m,
+            pick.result.value,
+            pick.result.value - best.result.value,
+            best.sleepers,
+            best.result.value,
+            1000.0 * (best.sleepers as f64 - pick.sleepers as f64) / l
+        )
+    } else if pick.sleepers == best.sleepers {
         format!(
             "{} sleepers (a = {:.3} m) have the lowest worst-case objective, {:.3e} {unit}",
             pick.sleepers, pick.spacing_m, pick.result.value
@@ -110,13 +128,24 @@ pub(super) fn recommend(
             1000.0 * (best.sleepers as f64 - pick.sleepers as f64) / l
         )
     };
-    let _ = write!(
-        reason,
-        "; margin rule: within {:.0} % of the best",
-        100.0 * line.margin
-    );
-    if let Some(a) = line.acceptable {
-        let _ = write!(reason, " or below {a:.3e} {unit}");
+    if stat.is_db() {
+        let _ = write!(
+            reason,
+            "; margin rule: within {} dB of the best",
+            line.margin
+        );
+        if let Some(a) = line.acceptable {
+            let _ = write!(reason, " or below {a} {unit}");
+        }
+    } else {
+        let _ = write!(
+            reason,
+            "; margin rule: within {:.0} % of the best",
+            100.0 * line.margin
+        );
+        if let Some(a) = line.acceptable {
+            let _ = write!(reason, " or below {a:.3e} {unit}");
+        }
     }
     if line.decay.is_some() {
         let s = &status[sweep
@@ -145,7 +174,7 @@ pub(super) fn recommend(
         "; worst case at {:.0} km/h, {}, {:.1} Hz",
         pick.result.worst.speed_kmh, pick.result.worst.load, pick.result.worst.frequency_hz
     );
-    if let Some(c) = confidence(sweep, best.sleepers, pick.sleepers, line.margin) {
+    if let Some(c) = confidence(sweep, best.sleepers, pick.sleepers, line.margin, stat) {
         let _ = write!(reason, "; confidence over the tolerance samples: {c}");
     }
     if let Some(t) = structure_sentence(structure, pick.sleepers) {
@@ -270,7 +299,13 @@ pub(super) fn best_and_pick(
         .into_iter()
         .find(|r| passing.contains(&r.sleepers))
         .ok_or_else(none)?;
-    let limit = (best.result.value * (1.0 + line.margin)).max(line.acceptable.unwrap_or(0.0));
+    let stat = line.envelope.statistic;
+    let limit = stat.within(best.result.value, line.margin);
+    let limit = match line.acceptable {
+        Some(a) => limit.max(a),
+        None if stat.is_db() => limit,
+        None => limit.max(0.0),
+    };
     let pick = passing
         .iter()
         .copied()
@@ -284,7 +319,14 @@ pub(super) fn best_and_pick(
 /// How sure the ranking is over the tolerance samples (common random numbers): the share of
 /// samples in which the best count wins, and in which the recommended count is within the
 /// margin of that sample's best. `None` without samples.
-pub(super) fn confidence(sweep: &Sweep, best: usize, pick: usize, margin: f64) -> Option<String> {
+/// For a dB statistic the margin is in dB ([`prob_within_db`]).
+pub(super) fn confidence(
+    sweep: &Sweep,
+    best: usize,
+    pick: usize,
+    margin: f64,
+    stat: crate::design::objective::Statistic,
+) -> Option<String> {
     let results: Vec<&DesignResult> = sweep.rows.iter().map(|r| &r.result).collect();
     let at = |n: usize| sweep.rows.iter().position(|r| r.sleepers == n);
     let (bi, pi) = (at(best)?, at(pick)?);
@@ -294,6 +336,15 @@ pub(super) fn confidence(sweep: &Sweep, best: usize, pick: usize, margin: f64) -
         "{best} is the best count in {:.0} % of {s} sampled tracks",
         100.0 * p_best
     );
+    if stat.is_db() {
+        let within = prob_within_db(&results, pi, margin)?;
+        let _ = write!(
+            text,
+            ", {pick} within {margin} dB of the sample's best in {:.0} %",
+            100.0 * within
+        );
+        return Some(text);
+    }
     let within = crate::design::robust::prob_within(&results, pi, margin)?;
     let _ = write!(
         text,
@@ -302,6 +353,27 @@ pub(super) fn confidence(sweep: &Sweep, best: usize, pick: usize, margin: f64) -
         100.0 * within
     );
     Some(text)
+}
+
+/// Fraction of the samples in which design `i` is within `margin_db` dB of that sample's
+/// best design, for a dB statistic: `s_k(i) ≤ min_j s_k(j) + margin_db` (the dB form of
+/// [`crate::design::robust::prob_within`]). `None` without common samples.
+pub fn prob_within_db(results: &[&DesignResult], i: usize, margin_db: f64) -> Option<f64> {
+    let samples: Vec<&Vec<f64>> = results
+        .iter()
+        .map(|r| r.robust.as_ref().map(|x| &x.samples))
+        .collect::<Option<_>>()?;
+    let s = samples.first()?.len();
+    if s == 0 || samples.iter().any(|v| v.len() != s) || i >= samples.len() {
+        return None;
+    }
+    let hits = (0..s)
+        .filter(|&k| {
+            let best = samples.iter().map(|v| v[k]).fold(f64::INFINITY, f64::min);
+            samples[i][k] <= best + margin_db
+        })
+        .count();
+    Some(hits as f64 / s as f64)
 }
 
 pub(super) fn verify(

@@ -77,7 +77,7 @@ pub(super) const TIME_DOMAIN_KEYS: [&str; 5] =
 
 /// A line type (depot, urban, suburban, …): its operating envelope, the counts to compare,
 /// its decay-rate requirement and, optionally, a cost per sleeper.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
 pub struct LineType {
     /// Name, letters, digits, `-` and `_` (used in file names). Required.
@@ -95,10 +95,17 @@ pub struct LineType {
     /// Cost of one sleeper (any currency), > 0, for the cost–vibration trade-off.
     pub cost_per_sleeper: Option<f64>,
     /// Recommendation rule: the fewest sleepers whose objective is within this fraction of
-    /// the best (and that pass the decay requirement), ≥ 0. Default 0.1 (10 %).
-    pub margin: f64,
+    /// the best (and that pass the decay requirement), ≥ 0. Default 0.1 (10 %). A fraction of
+    /// a linear statistic only: with a dB statistic (`sound_power_a`) it is refused, and
+    /// `margin_db` is the rule.
+    pub margin: Option<f64>,
+    /// The recommendation rule of a dB statistic (`sound_power_a`, MODEL.md §10): the fewest
+    /// sleepers whose level is within this many dB of the best, ≥ 0. Default
+    /// [`DEFAULT_MARGIN_DB`]. Refused with a linear statistic (`margin` is its rule).
+    pub margin_db: Option<f64>,
     /// Objective value below which any count is acceptable (absolute, in the statistic's
-    /// unit, positive): widens the margin rule for lines where vibration is small anyway
+    /// unit: positive for a linear statistic, a finite level in dB(A) re 1 pW for
+    /// `sound_power_a`): widens the margin rule for lines where vibration is small anyway
     /// (paper §5: low-speed lines may take wider spacing to save sleepers). Default none.
     pub acceptable: Option<f64>,
     /// Structural settings and limits of this line type, key by key over the study's
@@ -106,22 +113,12 @@ pub struct LineType {
     pub structure: Option<toml::Table>,
 }
 
-impl Default for LineType {
-    fn default() -> Self {
-        Self {
-            name: String::new(),
-            description: String::new(),
-            envelope: None,
-            sleepers: None,
-            spacing_m: None,
-            decay: None,
-            cost_per_sleeper: None,
-            margin: 0.1,
-            acceptable: None,
-            structure: None,
-        }
-    }
-}
+/// The default margin of a linear statistic (`margin`): 10 % of the best.
+pub const DEFAULT_MARGIN: f64 = 0.1;
+/// The default margin of a dB statistic (`margin_db`), dB: 0.5 dB, half the 1 dB a level
+/// difference is commonly taken to need before it is heard, and about the 10 % of
+/// [`DEFAULT_MARGIN`] in power (`10·lg 1.1` = 0.41 dB).
+pub const DEFAULT_MARGIN_DB: f64 = 0.5;
 
 /// A decay-rate requirement (EN 15461 decay rate of the count's track).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

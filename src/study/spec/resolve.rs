@@ -109,9 +109,19 @@ impl StudySpec {
         if let Some(c) = lt.cost_per_sleeper {
             crate::error::positive(&format!("{p}.cost_per_sleeper"), c).map_err(inv)?;
         }
-        crate::error::non_negative(&format!("{p}.margin"), lt.margin).map_err(inv)?;
+        let margin = line_margin(&p, lt, envelope.statistic)?;
         if let Some(a) = lt.acceptable {
-            crate::error::positive(&format!("{p}.acceptable"), a).map_err(inv)?;
+            if envelope.statistic.is_db() {
+                if !a.is_finite() {
+                    return Err(inv(InvalidInput::new(
+                        format!("{p}.acceptable"),
+                        "must be a finite level, dB(A) re 1 pW (the statistic is sound_power_a)",
+                        a,
+                    )));
+                }
+            } else {
+                crate::error::positive(&format!("{p}.acceptable"), a).map_err(inv)?;
+            }
         }
         let structure = self.line_structure(&p, lt)?;
         Ok(ResolvedLineType {
@@ -121,7 +131,7 @@ impl StudySpec {
             counts,
             decay: lt.decay.clone(),
             cost_per_sleeper: lt.cost_per_sleeper,
-            margin: lt.margin,
+            margin,
             acceptable: lt.acceptable,
             structure,
             widened_from: None,
@@ -195,6 +205,16 @@ impl StudySpec {
             ))
         };
         let p = "verify.time_domain.";
+        if l.envelope.statistic.is_noise() {
+            // the moving car's check compares PSD statistics of the rail (MODEL.md §8)
+            return Err(at_line(InvalidInput::new(
+                "verify.time_domain",
+                "is not derived for the noise statistic sound_power_a (the time-domain check \
+                 compares a statistic of the rail PSD); drop [verify] time_domain or take a \
+                 PSD statistic",
+                "sound_power_a",
+            )));
+        }
         td.validate(&self.model, &l.counts, &l.envelope, p)
             .map_err(at_line)?;
         crate::design::verify_td::check_plannable(&self.model, &l.counts, &l.envelope, td, p)
@@ -350,7 +370,7 @@ impl StudySpec {
     /// key so that an error names the key that broke it; validated against the model.
     fn line_envelope(&self, p: &str, lt: &LineType) -> Result<Envelope, StudyError> {
         // envelope: the study's, with the line type's keys on top
-        let envelope = match &lt.envelope {
+        let mut envelope = match &lt.envelope {
             None => self.envelope.clone(),
             Some(over) => {
                 let mut base = toml::Table::try_from(&self.envelope)
@@ -370,6 +390,10 @@ impl StudySpec {
                 })?
             }
         };
+        // the noise statistic reads `[noise]` (its defaults without the table)
+        if envelope.statistic.is_noise() {
+            envelope.noise = Some(self.noise_settings()?.unwrap_or_default());
+        }
         envelope
             .validate(&self.model, &format!("{p}.envelope."))
             .map_err(inv)?;
@@ -612,6 +636,46 @@ impl StudySpec {
 /// A decay requirement needs a one-third-octave band to check inside the objective band
 /// (EN 15461 bands, [`crate::design::decay::NOMINAL_THIRD_OCTAVE_HZ`]); for the TSI curve, a
 /// band where the curve sets a limit. No band to check is refused, never a pass.
+/// The line type's margin in its statistic's terms: `margin` (a fraction, default
+/// [`super::DEFAULT_MARGIN`]) for a linear statistic, `margin_db` (dB, default
+/// [`super::DEFAULT_MARGIN_DB`]) for a dB statistic; the other key is refused, naming it,
+/// rather than read in the wrong unit.
+fn line_margin(
+    p: &str,
+    lt: &LineType,
+    stat: crate::design::objective::Statistic,
+) -> Result<f64, StudyError> {
+    let (key, other, given, default) = if stat.is_db() {
+        ("margin_db", "margin", lt.margin, super::DEFAULT_MARGIN_DB)
+    } else {
+        ("margin", "margin_db", lt.margin_db, super::DEFAULT_MARGIN)
+    };
+    if let Some(x) = given {
+        let rule = if stat.is_db() {
+            format!(
+                "is a fraction of a linear statistic, and the statistic {} is a level in dB: \
+                 give {p}.{key} (dB) instead",
+                stat.cli_name()
+            )
+        } else {
+            format!(
+                "is a margin in dB, for a dB statistic (sound-power-a) only; the statistic {} \
+                 takes {p}.{key} (a fraction)",
+                stat.cli_name()
+            )
+        };
+        return Err(inv(InvalidInput::new(format!("{p}.{other}"), rule, x)));
+    }
+    let m = if stat.is_db() {
+        lt.margin_db
+    } else {
+        lt.margin
+    }
+    .unwrap_or(default);
+    crate::error::non_negative(&format!("{p}.{key}"), m).map_err(inv)?;
+    Ok(m)
+}
+
 fn check_decay_band(
     p: &str,
     decay: &Option<DecayRequirement>,

@@ -22,6 +22,8 @@ pub struct ResolvedLineType {
     pub counts: Vec<usize>,
     pub decay: Option<DecayRequirement>,
     pub cost_per_sleeper: Option<f64>,
+    /// The margin rule in the statistic's terms: a fraction of the best for a linear
+    /// statistic (`margin`), dB for a dB statistic (`margin_db`, MODEL.md §10).
     pub margin: f64,
     pub acceptable: Option<f64>,
     /// The structural check (`[structure]` merged with the line type's), when the study or

@@ -62,6 +62,7 @@ fn statistic_words(s: Statistic) -> &'static str {
         Statistic::VelocityPeak => "velocity PSD peak",
         Statistic::AccelerationPeak => "acceleration PSD peak",
         Statistic::ThirdOctaveMax => "largest one-third-octave mean square",
+        Statistic::SoundPowerA => "A-weighted sound power",
     }
 }
 
