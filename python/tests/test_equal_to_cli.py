@@ -83,6 +83,17 @@ def test_sweep_equals_cli():
     compare_columns(same, header, cols)
 
 
+def test_sound_power_a_sweep_equals_cli():
+    """The noise statistic (the worst A-weighted sound power, dB(A) re 1 pW) from Python
+    equals the CLI's sweep, to the bit."""
+    args = ["--sleepers", "90..91", "--speeds", "80", "--loads", "AW3",
+            "--statistic", "sound-power-a"]
+    header, cols = cli_csv("sweep", *args)
+    py = sp.sweep(sleepers=range(90, 92), speeds=[80], loads=["AW3"], statistic="sound-power-a")
+    compare_columns(py, header, cols)
+    assert list(py["statistic_unit"]) == ["db_a_re_1pw", "db_a_re_1pw"]
+
+
 def test_paper_sweep_equals_cli():
     """The paper's sweep (studies/paper.toml: 70..95, 5..80 km/h, AW0–AW3), to the bit."""
     header, cols = cli_csv("sweep", "--study", "studies/paper.toml")
