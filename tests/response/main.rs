@@ -11,3 +11,4 @@ mod decay;
 mod noise;
 mod noise_statistic;
 mod structure;
+mod wheel_roughness;
