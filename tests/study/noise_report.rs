@@ -181,6 +181,54 @@ fn section_absent_without_noise() {
     }
 }
 
+/// A study ranked by the noise statistic `sound_power_a` finishes: its report is written
+/// (every case file reads back, every result finite), the ranking is in dB(A), a count's
+/// worst case names the loudest A-weighted band of its spectrum, and a rerun reuses every
+/// case. A number field of a case that is not finite is written as `null` and leaves the case
+/// unreadable: the run says so (exit 1) instead of stopping silently with exit 0.
+#[test]
+fn noise_statistic_study_finishes_and_resumes() {
+    let base = scratch("noise_report", "statistic");
+    let study = base.join("study.toml");
+    let text = STUDY
+        .replace("certify = 0\n", "statistic = \"sound_power_a\"\n")
+        .replace("refine = false\n", "");
+    std::fs::write(&study, text).unwrap();
+    let out = base.join("out");
+    let first = run_study(&study, &out, &[]);
+    assert!(first.contains("report: "), "{first}");
+    let sd = out.join("noise-check");
+    let r = read_results(&sd);
+    let ranking = std::fs::read_to_string(sd.join("tables/a_ranking.csv")).unwrap();
+    assert!(
+        ranking.contains(",db_a_re_1pw,"),
+        "the ranking's unit: {ranking}"
+    );
+    for (p, bytes) in tree(&sd.join("cases")) {
+        let text = String::from_utf8_lossy(&bytes);
+        assert!(
+            !text.contains("\"frequency_hz\": null"),
+            "{}: a frequency not finite",
+            p.display()
+        );
+    }
+    let bands = [630.0, 800.0, 1000.0, 1250.0, 1600.0];
+    for row in &r.lines[0].sweep.rows {
+        let d = &row.result;
+        assert!(
+            bands.contains(&d.worst.frequency_hz),
+            "{}",
+            d.worst.frequency_hz
+        );
+        for p in &d.per_position {
+            assert!(bands.contains(&p.frequency_hz), "{}", p.frequency_hz);
+        }
+    }
+    let second = run_study(&study, &out, &[]);
+    assert!(second.contains(" 0 computed"), "{second}");
+    assert!(second.contains("report: "), "{second}");
+}
+
 /// Bad `[noise]` keys are refused by `run` naming the key, exit 2, nothing written.
 #[test]
 fn bad_noise_keys_refused_by_run() {

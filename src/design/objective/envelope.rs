@@ -85,9 +85,10 @@ pub struct Envelope {
     /// The `[noise]` settings the noise statistic reads (MODEL.md §10,
     /// [`crate::physics::noise::NoiseSettings`]): set from the study's `[noise]` table (its
     /// defaults without one) where the statistic is `sound_power_a`, and none for the other
-    /// statistics. Not a key of `[envelope]` (`[noise]` gives it); serialised only when set,
-    /// so it enters a case's fingerprint exactly where it acts.
-    #[serde(skip_deserializing, skip_serializing_if = "Option::is_none")]
+    /// statistics. Not a key of `[envelope]` (`[noise]` gives it; the study parse refuses
+    /// `envelope.noise`); serialised only when set, so it enters a case's fingerprint
+    /// exactly where it acts, and read back with the results that carry it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub noise: Option<crate::physics::noise::NoiseSettings>,
 }
 

@@ -48,6 +48,22 @@ pub struct NoiseCase {
     pub speed_kmh: f64,
     /// The case's A-weighted total, dB(A) re 1 pW.
     pub total_lwa_db: f64,
+    /// Centre of the case's loudest A-weighted band, Hz (the result's `frequency_hz`).
+    pub loudest_band_hz: f64,
+}
+
+/// Centre of the loudest A-weighted band of `s`, Hz (`NaN` without bands).
+fn loudest_band_hz(s: &NoiseSpectrum) -> f64 {
+    s.bands
+        .iter()
+        .reduce(|a, b| {
+            if b.total_lw_db + b.a_weighting_db > a.total_lw_db + a.a_weighting_db {
+                b
+            } else {
+                a
+            }
+        })
+        .map_or(f64::NAN, |b| b.band_hz)
 }
 
 /// The worst A-weighted sound power of one design over the envelope, with its case.
@@ -188,7 +204,8 @@ pub(super) fn car_noise(d: &NoiseDesign<'_>) -> Result<WorstNoise> {
     let mut top: Option<(f64, usize, usize)> = None;
     for (p, vel) in per_position.iter().enumerate() {
         for (c, v) in vel.iter().enumerate() {
-            let total = compose(v)?.total_lwa_db;
+            let spectrum = compose(v)?;
+            let total = spectrum.total_lwa_db;
             let (load, speed_kmh) = case_name(c);
             cases.push(NoiseCase {
                 vehicle: d.vehicle.to_string(),
@@ -196,6 +213,7 @@ pub(super) fn car_noise(d: &NoiseDesign<'_>) -> Result<WorstNoise> {
                 load,
                 speed_kmh,
                 total_lwa_db: total,
+                loudest_band_hz: loudest_band_hz(&spectrum),
             });
             if top.is_none_or(|(t, _, _)| total > t) {
                 top = Some((total, p, c));
@@ -314,7 +332,7 @@ impl Evaluator {
                 .ok_or_else(|| empty("no case"))?;
             Ok(Worst {
                 value: c.total_lwa_db,
-                frequency_hz: f64::NAN,
+                frequency_hz: c.loudest_band_hz,
                 speed_kmh: c.speed_kmh,
                 load: c.load.clone(),
                 position_offset_m: c.position_offset_m,
@@ -344,18 +362,7 @@ impl Evaluator {
             Some(p) => p,
             None => worst_of(&loudest)?.position_offset_m,
         };
-        let frequency_hz = w
-            .spectrum
-            .bands
-            .iter()
-            .reduce(|a, b| {
-                if b.total_lw_db + b.a_weighting_db > a.total_lw_db + a.a_weighting_db {
-                    b
-                } else {
-                    a
-                }
-            })
-            .map_or(f64::NAN, |b| b.band_hz);
+        let frequency_hz = loudest_band_hz(&w.spectrum);
         Ok(DesignResult {
             sleepers: model.layout.sleepers,
             spacing_m: model.layout.spacing(),

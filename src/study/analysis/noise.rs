@@ -150,9 +150,16 @@ pub fn noise_ranking_note(l: &LineResult) -> String {
         hi - lo
     );
     if quiet == fd {
-        s.push_str("the same order, so dB(A) picks the same count as the objective.");
+        s.push_str(
+            "the same order, so among these counts dB(A) picks the objective's best (the \
+             other counts are not in this section: a ranking of every count by dB(A) is the \
+             statistic sound_power_a's).",
+        );
     } else if quiet.first() == fd.first() {
-        s.push_str("the same quietest count as the objective's best, in another order.");
+        s.push_str(
+            "the same quietest count as the objective's best, in another order (among these \
+             counts only).",
+        );
     } else {
         let _ = write!(
             s,

@@ -210,9 +210,36 @@ pub fn run(
             progress.finishing(si);
             finish_and_write(&wide, cases, out, render, progress, si)?;
             summary.finished.push(s.name.clone());
+        } else if shard.is_none() {
+            // every case was reused or computed here: one that cannot be read back is a
+            // defect to say, not a study left silently unfinished with exit 0
+            return Err(unreadable_case(s, out));
         }
     }
     Ok(summary)
+}
+
+/// The error of a study whose case files, all written or found in `out`, do not all read
+/// back: it names the first such case.
+fn unreadable_case(s: &ResolvedStudy, out: &Path) -> Error {
+    let dirs = [out.to_path_buf()];
+    let first = s
+        .line_types
+        .iter()
+        .enumerate()
+        .flat_map(|(li, l)| l.counts.iter().map(move |&n| (li, n)))
+        .find(|&(li, n)| find_case(s, li, n, &dirs).is_none());
+    let which = first.map_or_else(String::new, |(li, n)| {
+        format!(": line type {}, {n} sleepers", s.line_types[li].name)
+    });
+    Error::Failure {
+        what: "study",
+        detail: format!(
+            "study '{}': a case file in {} does not read back{which}",
+            s.name,
+            study_dir(out, s).display()
+        ),
+    }
 }
 
 /// A case error names its case.

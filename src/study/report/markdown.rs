@@ -501,6 +501,7 @@ fn ranking_table(s: &mut String, r: &StudyResults, l: &LineResult, unit: &str) {
     );
     let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---|---|");
     let best = l.sweep.ranked().first().map_or(1.0, |row| row.result.value);
+    let stat = l.line.envelope.statistic;
     let length = r.study.model.layout.length_m;
     for row in l.sweep.ranked() {
         let w = &row.result.worst;
@@ -530,7 +531,7 @@ fn ranking_table(s: &mut String, r: &StudyResults, l: &LineResult, unit: &str) {
         };
         let _ = writeln!(
             s,
-            "| {} | {}{} | {:.4} | {:.0} | {:.3e} | {:+.1} % | {:.0} | {:.0} km/h, {}, {:+.3} m, {:.1} Hz | {} |",
+            "| {} | {}{} | {:.4} | {:.0} | {} | {} | {:.0} | {:.0} km/h, {}, {:+.3} m, {:.1} Hz | {} |",
             row.rank,
             row.sleepers,
             match row.extremum.as_str() {
@@ -540,8 +541,8 @@ fn ranking_table(s: &mut String, r: &StudyResults, l: &LineResult, unit: &str) {
             },
             row.spacing_m,
             1000.0 * row.sleepers as f64 / length,
-            row.result.value,
-            100.0 * (row.result.value / best - 1.0),
+            value_text(stat, row.result.value),
+            margin_text(stat, row.result.value, best),
             row.f_pp_hz,
             w.speed_kmh,
             w.load,
@@ -549,6 +550,26 @@ fn ranking_table(s: &mut String, r: &StudyResults, l: &LineResult, unit: &str) {
             w.frequency_hz,
             check
         );
+    }
+}
+
+/// A value of the objective in the ranking: a level in dB to 0.01 dB, a linear value in
+/// engineering notation.
+fn value_text(stat: crate::design::objective::Statistic, v: f64) -> String {
+    if stat.is_db() {
+        format!("{v:.2}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+/// The margin to the best count: a level difference in dB for a dB statistic, per cent of
+/// the value for a linear one.
+fn margin_text(stat: crate::design::objective::Statistic, v: f64, best: f64) -> String {
+    if stat.is_db() {
+        format!("{:+.2} dB", v - best)
+    } else {
+        format!("{:+.1} %", 100.0 * (v / best - 1.0))
     }
 }
 

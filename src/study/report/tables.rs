@@ -28,7 +28,7 @@ worst_upper_bound"
             spk.to_string(),
             format!("{:e}", r.result.value),
             l.line.envelope.statistic.unit().to_string(),
-            (100.0 * (r.result.value / best - 1.0)).to_string(),
+            margin_to_best_pct(l.line.envelope.statistic, r.result.value, best).to_string(),
             r.f_pp_hz.to_string(),
             w.frequency_hz.to_string(),
             w.speed_kmh.to_string(),
@@ -47,6 +47,18 @@ worst_upper_bound"
         t.row(&fields);
     }
     t.into_string()
+}
+
+/// How far `value` lies above `best`, per cent of the statistic's quantity: of the value for
+/// a linear statistic, of the sound power `10^{L/10}` for a dB statistic (a level difference
+/// `ΔL` dB is `100·(10^{ΔL/10} − 1)` % more power; a per cent of a level in dB would mean
+/// nothing).
+fn margin_to_best_pct(stat: crate::design::objective::Statistic, value: f64, best: f64) -> f64 {
+    if stat.is_db() {
+        100.0 * (10f64.powf((value - best) / 10.0) - 1.0)
+    } else {
+        100.0 * (value / best - 1.0)
+    }
 }
 
 /// The EN 15461 spectra of every count as CSV (one row per count and band).

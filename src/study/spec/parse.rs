@@ -137,6 +137,12 @@ fn idle_envelope_keys(raw: &toml::Table, spec: &StudySpec) -> Result<(), StudyEr
                      [[search.pattern]]; drop the key (envelope.positions sets the positions \
                      across one bay)"
                 }
+                // the results carry the settings the noise statistic read (so they read
+                // back); a study gives them in `[noise]`
+                "noise" => {
+                    "is not a key of the envelope: the noise statistic reads the study's \
+                     [noise] table"
+                }
                 _ => continue,
             };
             return Err(inv(InvalidInput::new(format!("{prefix}{k}"), rule, v)));
@@ -196,6 +202,12 @@ fn idle_position_keys(
                     "does nothing with a single car position: it combines several (positions \
                      across a bay, or track_positions along the track); drop the key or give \
                      more positions"
+                }
+                // the results carry the settings the noise statistic read (so they read
+                // back); a study gives them in `[noise]`
+                "noise" => {
+                    "is not a key of the envelope: the noise statistic reads the study's \
+                     [noise] table"
                 }
                 _ => continue,
             };

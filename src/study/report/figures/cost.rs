@@ -44,14 +44,14 @@ pub(super) fn cost_figure(c: &LineFig) -> Option<String> {
     let title = format!("{}: sleeper cost against worst-case vibration", c.name);
     let desc = format!(
         "Sleeper cost (cost per sleeper times sleepers per km, in cost units per km) against \
-         the worst-case {} ({}, log scale), one point per sleeper count labelled with the \
+         the worst-case {} ({}, {} scale), one point per sleeper count labelled with the \
          count, the Pareto front as a line and the recommended count marked. {SOURCE}",
-        c.stat, c.unit
+        c.stat, c.unit, c.scale_word
     );
     let mut cc = chart(
         (&title, &desc),
         ("sleeper cost (cost units per km)", &c.worst_label()),
-        (Scale::Linear, Scale::Log10),
+        (Scale::Linear, c.value_scale),
         out,
     );
     for (n, p) in &pts {

@@ -107,6 +107,11 @@ struct LineFig<'a> {
     speeds: &'a [f64],
     unit: &'static str,
     stat: &'static str,
+    /// The value axis: logarithmic for the linear statistics (their values span decades),
+    /// linear for a level in dB (already logarithmic).
+    value_scale: Scale,
+    /// "log" or "linear", for a figure's `<desc>`.
+    scale_word: &'static str,
     li_fig: usize,
     counts: Vec<usize>,
 }
@@ -126,6 +131,16 @@ impl<'a> LineFig<'a> {
             speeds: &l.line.envelope.speeds_kmh,
             unit: l.line.envelope.statistic.unit_label(),
             stat: statistic_words(l.line.envelope.statistic),
+            value_scale: if l.line.envelope.statistic.is_db() {
+                Scale::Linear
+            } else {
+                Scale::Log10
+            },
+            scale_word: if l.line.envelope.statistic.is_db() {
+                "linear"
+            } else {
+                "log"
+            },
             li_fig,
             counts: figure_counts(r, l),
             loads,
@@ -257,16 +272,17 @@ fn fig3_against_speed(c: &LineFig) -> String {
         c.name, c.stat
     );
     let desc = format!(
-        "{} ({}, log scale) against speed (km/h) under {load}, at the first position of the \
+        "{} ({}, {} scale) against speed (km/h) under {load}, at the first position of the \
          envelope's speed grid, for {}. {SOURCE}",
         c.stat,
         c.unit,
+        c.scale_word,
         c.counts_words()
     );
     line_chart(&chart(
         (&title, &desc),
         ("speed (km/h)", &c.y_label()),
-        (Scale::Linear, Scale::Log10),
+        (Scale::Linear, c.value_scale),
         s3,
     ))
 }
@@ -306,17 +322,18 @@ fn fig4_against_load(c: &LineFig) -> String {
         c.name, c.stat, speeds[si]
     );
     let desc = format!(
-        "{} ({}, log scale) against the payload (t) of each load case at {} km/h, first \
+        "{} ({}, {} scale) against the payload (t) of each load case at {} km/h, first \
          position, for {}. {SOURCE}",
         c.stat,
         c.unit,
+        c.scale_word,
         speeds[si],
         c.counts_words()
     );
     line_chart(&chart(
         (&title, &desc),
         ("payload (t)", &c.y_label()),
-        (Scale::Linear, Scale::Log10),
+        (Scale::Linear, c.value_scale),
         s4,
     ))
 }
@@ -338,16 +355,16 @@ fn fig5_maps(c: &LineFig) -> Vec<(String, String)> {
                     c.name, c.stat
                 ),
                 desc: format!(
-                    "Colour map of the {} ({}, log colour scale) over speed (km/h) and the \
+                    "Colour map of the {} ({}, {} colour scale) over speed (km/h) and the \
                      number of sleepers on the rail, under {load}, first position. {SOURCE}",
-                    c.stat, c.unit
+                    c.stat, c.unit, c.scale_word
                 ),
                 x_label: "sleepers on the rail".into(),
                 y_label: "speed (km/h)".into(),
                 x: xs.clone(),
                 y: c.speeds.to_vec(),
                 z,
-                log_z: true,
+                log_z: c.value_scale == Scale::Log10,
                 z_label: c.y_label(),
                 width: W,
                 height: H,
@@ -419,15 +436,15 @@ fn fig6_against_count(c: &LineFig) -> String {
         c.name
     );
     let desc = format!(
-        "The worst-case {} ({}, log scale) against the number of sleepers on the rail: per \
+        "The worst-case {} ({}, {} scale) against the number of sleepers on the rail: per \
          load on the envelope grid (dashed) and the refined objective (solid), the valleys \
          labelled with their count. {SOURCE}",
-        c.stat, c.unit
+        c.stat, c.unit, c.scale_word
     );
     let mut c6 = chart(
         (&title, &desc),
         ("sleepers on the rail", &c.worst_label()),
-        (Scale::Linear, Scale::Log10),
+        (Scale::Linear, c.value_scale),
         s6,
     );
     for row in rows {
