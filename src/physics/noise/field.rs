@@ -293,13 +293,14 @@ impl NoiseField {
                     }
                 }
             }
-            for j in 0..4 {
-                m[j][j].im = 0.0;
-                for k in 0..j {
-                    m[j][k] = m[k][j].conj();
-                }
-            }
-            m
+            // the lower triangle from the upper one, the diagonal real
+            std::array::from_fn(|j| {
+                std::array::from_fn(|k| match k.cmp(&j) {
+                    std::cmp::Ordering::Greater => m[j][k],
+                    std::cmp::Ordering::Equal => C64::new(m[j][j].re, 0.0),
+                    std::cmp::Ordering::Less => m[k][j].conj(),
+                })
+            })
         };
         let rail = gram(&mut self.grid_w.iter().enumerate().map(|(i, &w)| (4 + i, w)));
         let wheels = gram(&mut (0..4).map(|t| (t, 1.0)));
