@@ -94,8 +94,8 @@ pub struct WorstNoise {
 /// paper's track, bands 500–2000 Hz at 1 Hz (about 1 800 band-grid frequencies), 12 points per
 /// wavelength: one position and car 0.24 s; 4 positions 0.75–0.92 s;
 /// 4 positions × 2 cars 1.53–1.71 s, so ≈ 0.2 s per (car, position), the EN 15461 decay
-/// (≈ 5 ms) once. A further load or speed adds a 4×4 coupled solve and the sums over the
-/// rail grid per frequency to the same factorisations.
+/// (≈ 5 ms) once. A further load or speed adds, per frequency, a 4×4 coupled solve and three
+/// 4×4 quadratic forms ([`crate::physics::noise::field`]) to the same factorisations.
 pub fn worst_noise(
     model: &Model,
     settings: &NoiseSettings,

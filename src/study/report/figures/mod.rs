@@ -415,14 +415,22 @@ fn fig6_against_count(c: &LineFig) -> String {
             SeriesStyle::Band,
         ));
     }
+    // refined between the grid points only where the envelope asks and the statistic has a
+    // refinement (the noise statistic takes the grid's worst case)
+    let env = &c.l.line.envelope;
+    let refined = if env.refine && !env.statistic.is_noise() {
+        ", refined"
+    } else {
+        ""
+    };
     let objective = match rows.first().and_then(|r| r.result.robust.as_ref()) {
         Some(x) if !x.samples.is_empty() => format!(
             "objective: {} of {} samples",
             x.sample_stat.name(),
             x.samples.len()
         ),
-        Some(_) => "worst case over the fleet, refined".to_string(),
-        None => "worst case, refined".to_string(),
+        Some(_) => format!("worst case over the fleet{refined}"),
+        None => format!("worst case{refined}"),
     };
     s6.push(series(
         objective,
