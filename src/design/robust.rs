@@ -475,6 +475,17 @@ pub fn prob_best(results: &mut [DesignResult]) {
 /// of that sample's best design: `s_k(i) ≤ (1 + margin)·min_j s_k(j)`. `None` without
 /// common samples.
 pub fn prob_within(results: &[&DesignResult], i: usize, margin: f64) -> Option<f64> {
+    prob_within_limit(results, i, |best| (1.0 + margin) * best)
+}
+
+/// Fraction of the samples in which design `i` is at most `limit(best)`, `best` that
+/// sample's best design: `s_k(i) ≤ limit(min_j s_k(j))` (the relative margin of
+/// [`prob_within`], or a margin in dB for a dB statistic). `None` without common samples.
+pub fn prob_within_limit(
+    results: &[&DesignResult],
+    i: usize,
+    limit: impl Fn(f64) -> f64,
+) -> Option<f64> {
     let samples: Vec<&Vec<f64>> = results
         .iter()
         .map(|r| r.robust.as_ref().map(|x| &x.samples))
@@ -486,7 +497,7 @@ pub fn prob_within(results: &[&DesignResult], i: usize, margin: f64) -> Option<f
     let hits = (0..s)
         .filter(|&k| {
             let best = samples.iter().map(|v| v[k]).fold(f64::INFINITY, f64::min);
-            samples[i][k] <= (1.0 + margin) * best
+            samples[i][k] <= limit(best)
         })
         .count();
     Some(hits as f64 / s as f64)

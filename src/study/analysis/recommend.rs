@@ -359,21 +359,7 @@ pub(super) fn confidence(
 /// best design, for a dB statistic: `s_k(i) ≤ min_j s_k(j) + margin_db` (the dB form of
 /// [`crate::design::robust::prob_within`]). `None` without common samples.
 pub fn prob_within_db(results: &[&DesignResult], i: usize, margin_db: f64) -> Option<f64> {
-    let samples: Vec<&Vec<f64>> = results
-        .iter()
-        .map(|r| r.robust.as_ref().map(|x| &x.samples))
-        .collect::<Option<_>>()?;
-    let s = samples.first()?.len();
-    if s == 0 || samples.iter().any(|v| v.len() != s) || i >= samples.len() {
-        return None;
-    }
-    let hits = (0..s)
-        .filter(|&k| {
-            let best = samples.iter().map(|v| v[k]).fold(f64::INFINITY, f64::min);
-            samples[i][k] <= best + margin_db
-        })
-        .count();
-    Some(hits as f64 / s as f64)
+    crate::design::robust::prob_within_limit(results, i, |best| best + margin_db)
 }
 
 pub(super) fn verify(

@@ -7,6 +7,7 @@
 
 use std::fmt::Write as _;
 
+use crate::design::noise::NoiseBand;
 use crate::numerics::acoustics::db_sum;
 use crate::study::report::csv::{opt, Table};
 use crate::study::report::plot::{line_chart, LineChart, Scale, Series, SeriesStyle};
@@ -170,6 +171,25 @@ fn spectrum_table(s: &mut String, sec: &NoiseSection) {
     let _ = writeln!(s);
 }
 
+/// The columns of `sleeper noise` for one band, in its header's order
+/// ([`crate::study::report::commands::csv::NOISE_HEADER`]): `sleeper_lw_db` empty without a
+/// sleeper mass, `total_lwa_db` the spectrum's A-weighted total. The command's CSV and the
+/// report's noise table both write their bands through it.
+pub(crate) fn band_fields(b: &NoiseBand, total_lwa_db: f64) -> [String; 10] {
+    [
+        b.band_hz.to_string(),
+        b.rail_velocity_integral_m3_per_s2.to_string(),
+        b.rail_velocity_m2_per_s2.to_string(),
+        b.decay_db_per_m.to_string(),
+        b.sigma_rail.to_string(),
+        b.rail_lw_db.to_string(),
+        b.rail_lw_decay_db.to_string(),
+        opt(b.sleeper_lw_db),
+        b.total_lw_db.to_string(),
+        total_lwa_db.to_string(),
+    ]
+}
+
 /// `tables/<line>_noise.csv`: one row per count (rank order) and band, [`NOISE_TABLE_HEAD`]
 /// then `sleeper noise`'s columns at the worst case (its speed and load), then
 /// `a_weighting_db`. `None` without
@@ -183,25 +203,19 @@ pub fn noise_csv(l: &LineResult) -> Option<String> {
     let mut t = Table::new(header);
     for (k, c) in sec.cases.iter().enumerate() {
         for b in &c.spectrum.bands {
-            t.row([
-                (k + 1).to_string(),
-                c.sleepers.to_string(),
-                b.band_hz.to_string(),
-                b.rail_velocity_integral_m3_per_s2.to_string(),
-                b.rail_velocity_m2_per_s2.to_string(),
-                b.decay_db_per_m.to_string(),
-                b.sigma_rail.to_string(),
-                b.rail_lw_db.to_string(),
-                b.rail_lw_decay_db.to_string(),
-                opt(b.sleeper_lw_db),
-                b.total_lw_db.to_string(),
-                c.spectrum.total_lwa_db.to_string(),
+            let head = [(k + 1).to_string(), c.sleepers.to_string()];
+            let case = [
                 c.speed_kmh.to_string(),
                 c.load.clone(),
                 opt(c.position_offset_m),
                 c.vehicle.clone(),
                 b.a_weighting_db.to_string(),
-            ]);
+            ];
+            t.row(
+                head.into_iter()
+                    .chain(band_fields(b, c.spectrum.total_lwa_db))
+                    .chain(case),
+            );
         }
     }
     Some(t.into_string())

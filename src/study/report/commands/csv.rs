@@ -8,12 +8,12 @@
 
 use std::fmt::Write as _;
 
-use crate::design::noise::NoiseSpectrum;
 use crate::design::objective::WorstNoise;
 use crate::design::structure::StructureCheck;
 use crate::design::verify_td::FdOnBins;
 use crate::physics::timedomain::{Plan, RunResult};
 use crate::study::report::csv::{opt, opt_exp, Rows, Table};
+use crate::study::report::noise::band_fields;
 use crate::C64;
 
 /// The header of `receptance`'s CSV.
@@ -240,57 +240,26 @@ pub fn check_csv(c: &StructureCheck) -> String {
 pub const NOISE_HEADER: &str = "band_hz,rail_velocity_integral_m3_per_s2,rail_velocity_m2_per_s2,\
 decay_db_per_m,sigma_rail,rail_lw_db,rail_lw_decay_db,sleeper_lw_db,total_lw_db,total_lwa_db";
 
-/// The CSV of `sleeper noise`: [`NOISE_HEADER`], one row per band; `sleeper_lw_db` empty
-/// where the support has no sleeper mass, `total_lwa_db` the one A-weighted total repeated on
-/// every row.
-pub fn noise_csv(s: &NoiseSpectrum) -> String {
-    let mut t = Table::new(NOISE_HEADER.split(','));
-    for b in &s.bands {
-        t.row([
-            b.band_hz.to_string(),
-            b.rail_velocity_integral_m3_per_s2.to_string(),
-            b.rail_velocity_m2_per_s2.to_string(),
-            b.decay_db_per_m.to_string(),
-            b.sigma_rail.to_string(),
-            b.rail_lw_db.to_string(),
-            b.rail_lw_decay_db.to_string(),
-            opt(b.sleeper_lw_db),
-            b.total_lw_db.to_string(),
-            s.total_lwa_db.to_string(),
-        ]);
-    }
-    t.into_string()
-}
-
 /// The columns `sleeper noise` adds after [`NOISE_HEADER`]: the worst case over the study's
 /// car positions and fleet.
 pub const NOISE_CASE_HEADER: &str =
     "worst_speed_kmh,worst_load,worst_position_offset_m,worst_vehicle";
 
-/// The CSV of `sleeper noise` over the study's positions and fleet: [`noise_csv`]'s columns
-/// for the worst case's spectrum, then [`NOISE_CASE_HEADER`] repeated on every row
+/// The CSV of `sleeper noise` over the study's positions and fleet: [`NOISE_HEADER`]'s columns
+/// for the worst case's spectrum ([`band_fields`]), then [`NOISE_CASE_HEADER`] repeated on every row
 /// (`worst_position_offset_m` empty for `position_stat = "mean"`, whose rows are the mean
 /// over the positions; `worst_vehicle` empty for the model's own car).
 pub fn worst_noise_csv(w: &WorstNoise) -> String {
     let s = &w.spectrum;
     let mut t = Table::new(NOISE_HEADER.split(',').chain(NOISE_CASE_HEADER.split(',')));
     for b in &s.bands {
-        t.row([
-            b.band_hz.to_string(),
-            b.rail_velocity_integral_m3_per_s2.to_string(),
-            b.rail_velocity_m2_per_s2.to_string(),
-            b.decay_db_per_m.to_string(),
-            b.sigma_rail.to_string(),
-            b.rail_lw_db.to_string(),
-            b.rail_lw_decay_db.to_string(),
-            opt(b.sleeper_lw_db),
-            b.total_lw_db.to_string(),
-            s.total_lwa_db.to_string(),
+        let case = [
             w.speed_kmh.to_string(),
             w.load.clone(),
             opt(w.position_offset_m),
             w.vehicle.clone(),
-        ]);
+        ];
+        t.row(band_fields(b, s.total_lwa_db).into_iter().chain(case));
     }
     t.into_string()
 }
