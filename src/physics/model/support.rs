@@ -78,18 +78,7 @@ impl Support {
                 omega * self.pad_damping_n_s_per_m,
             ),
             Some(l) => {
-                let kp = spring(
-                    self.pad_stiffness_n_per_m,
-                    self.pad_damping_n_s_per_m,
-                    l.pad_loss_factor,
-                    omega,
-                );
-                let kb = spring(
-                    l.stiffness_n_per_m,
-                    l.damping_n_s_per_m,
-                    l.loss_factor,
-                    omega,
-                ) - omega * omega * l.sleeper_mass_kg;
+                let (kp, kb) = self.layer_springs(l, omega);
                 kp * kb / (kp + kb)
             }
         }
@@ -100,6 +89,13 @@ impl Support {
     /// layer, MODEL.md §1), dimensionless; `None` without a sleeper layer.
     pub fn sleeper_transmissibility(&self, omega: f64) -> Option<C64> {
         let l = self.layer.as_ref()?;
+        let (kp, kb) = self.layer_springs(l, omega);
+        Some(kp / (kp + kb))
+    }
+
+    /// On the two-layer support `l`, at `ω` rad/s: the pad `k_p` and the sleeper mass on its
+    /// layer `k_b − ω²M_s`, N/m (MODEL.md §1).
+    fn layer_springs(&self, l: &SupportLayer, omega: f64) -> (C64, C64) {
         let kp = spring(
             self.pad_stiffness_n_per_m,
             self.pad_damping_n_s_per_m,
@@ -112,7 +108,7 @@ impl Support {
             l.loss_factor,
             omega,
         ) - omega * omega * l.sleeper_mass_kg;
-        Some(kp / (kp + kb))
+        (kp, kb)
     }
 
     pub fn validate(&self) -> Result<(), InvalidInput> {

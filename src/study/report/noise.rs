@@ -175,7 +175,7 @@ fn spectrum_table(s: &mut String, sec: &NoiseSection) {
 /// ([`crate::study::report::commands::csv::NOISE_HEADER`]): `sleeper_lw_db` empty without a
 /// sleeper mass, `total_lwa_db` the spectrum's A-weighted total. The command's CSV and the
 /// report's noise table both write their bands through it.
-pub(crate) fn band_fields(b: &NoiseBand, total_lwa_db: f64) -> [String; 10] {
+pub fn band_fields(b: &NoiseBand, total_lwa_db: f64) -> [String; 10] {
     [
         b.band_hz.to_string(),
         b.rail_velocity_integral_m3_per_s2.to_string(),
