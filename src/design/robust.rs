@@ -33,6 +33,7 @@
 
 use rayon::prelude::*;
 
+use crate::design::objective::worst_over_cars;
 use crate::design::objective::DesignResult;
 use crate::design::objective::Envelope;
 use crate::design::objective::Evaluator;
@@ -204,15 +205,19 @@ impl Robust {
         // the tolerance on this design's own layout (its count), before any solve
         check_position_tolerance(model, &format!(" at N = {}", model.layout.sleepers))?;
         let track = sample_track(model, &tol, self.env.seed, k);
-        let mut worst = f64::NEG_INFINITY;
-        let mut bound = Some(f64::NEG_INFINITY);
-        for (name, ev) in &self.fleet {
-            let m = with_car(model, ev, name);
-            let r = ev.evaluate_track_with(&m, &track, &self.layout(&m))?;
-            worst = worst.max(r.value);
-            bound = bound.zip(r.worst_upper_bound).map(|(a, b)| a.max(b));
-        }
-        Ok((worst, bound))
+        let cars: Vec<(&Evaluator, Model)> = self
+            .fleet
+            .iter()
+            .map(|(name, ev)| (ev, with_car(model, ev, name)))
+            .collect();
+        let layouts: Vec<PositionLayout> = cars.iter().map(|(_, m)| self.layout(m)).collect();
+        let args: Vec<(&Evaluator, &Model, &PositionLayout)> = cars
+            .iter()
+            .zip(&layouts)
+            .map(|((ev, m), l)| (*ev, m, l))
+            .collect();
+        let w = worst_over_cars(&args, &track)?;
+        Ok((w.value, w.upper_bound))
     }
 
     /// The nominal objective of each car on the regular track of a design, the car at the

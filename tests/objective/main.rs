@@ -9,4 +9,5 @@ mod certify;
 mod contact_filter;
 mod objective;
 mod robust;
+mod track_worst;
 mod wheel_roughness;

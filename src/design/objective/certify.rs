@@ -15,7 +15,11 @@ use std::collections::BinaryHeap;
 use std::f64::consts::PI;
 
 use crate::error::Result;
+use crate::physics::contact_filter::InputFilter;
+use crate::physics::model::Model;
 use crate::C64;
+
+use super::scan::interval_cubic;
 
 use super::*;
 
@@ -250,9 +254,15 @@ impl Scan<'_> {
     /// place the certified bound reads the rail's input (a wheel roughness's own term is
     /// bounded beside it, [`Scan::wheel_box_input`]).
     /// With a contact filter, load `l`'s filter enters through its least non-increasing
-    /// majorant ([`Scan::rail_input_bound`]), so the bound keeps its monotone form.
+    /// majorant ([`rail_box_input`]), so the bound keeps its monotone form.
     pub(super) fn box_input(&self, l: usize, fa: f64, fb: f64, na: f64) -> f64 {
-        self.rail_input_bound(l, fa, fa / na) * self.ev.env.statistic.weight(fb)
+        rail_box_input(
+            self.ev.env.statistic,
+            &self.filters[l],
+            self.model,
+            (fa, fb),
+            na,
+        )
     }
 
     /// An upper bound of a wheel roughness's weighted input `G_w(f, V)·w(f)` (MODEL.md §10)
@@ -262,13 +272,13 @@ impl Scan<'_> {
     /// filter's majorant there, over `f_a`; the weight at most `w(f_b)`. Infinite where no
     /// majorant is derived (refused before: [`Envelope::why_not_certified`]).
     pub(super) fn wheel_box_input(&self, l: usize, fa: f64, fb: f64, na: f64) -> f64 {
-        let Some(w) = &self.model.wheel_roughness else {
-            return 0.0;
-        };
-        let fl = &self.filters[l];
-        let gain = fl.filter.gain_bound(2.0 * PI * na * fl.semi_axis_m);
-        w.line_majorant(na).map_or(f64::INFINITY, |m| m * gain / fa)
-            * self.ev.env.statistic.weight(fb)
+        wheel_box_input(
+            self.ev.env.statistic,
+            &self.filters[l],
+            self.model,
+            (fa, fb),
+            na,
+        )
     }
 
     /// The bound of the weighted PSD of load `l` over grid interval `k`'s cubic parameters
@@ -323,6 +333,134 @@ impl Scan<'_> {
     }
 }
 
+/// [`Scan::box_input`]: an upper bound of the rail's `G_r(f, V)·w(f)` over the box
+/// `[f_a, f_b] × [n_a, …]` for the contact filter `filter` and the statistic `stat`'s weight.
+/// The unweighted input's bound is non-increasing in `n = f/V` where `n·S_n(n)` is: without
+/// a contact filter `G_r` itself at `(f_a, V = f_a/n_a)`; with one, `G_r` times the filter's
+/// least non-increasing majorant `sup_{y≥ka}|H(y)|²` (the filter itself ripples; MODEL.md
+/// §10, [`InputFilter::temporal_psd_bound`]).
+fn rail_box_input(
+    stat: Statistic,
+    filter: &InputFilter,
+    model: &Model,
+    (fa, fb): (f64, f64),
+    na: f64,
+) -> f64 {
+    filter.temporal_psd_bound(&model.irregularity, fa, fa / na) * stat.weight(fb)
+}
+
+/// [`Scan::wheel_box_input`]: an upper bound of a wheel roughness's `G_w(f, V)·w(f)` over the
+/// box `[f_a, f_b] × [n_a, …]` (0 without one, infinite without a majorant).
+fn wheel_box_input(
+    stat: Statistic,
+    filter: &InputFilter,
+    model: &Model,
+    (fa, fb): (f64, f64),
+    na: f64,
+) -> f64 {
+    let Some(w) = &model.wheel_roughness else {
+        return 0.0;
+    };
+    let gain = filter.filter.gain_bound(2.0 * PI * na * filter.semi_axis_m);
+    w.line_majorant(na).map_or(f64::INFINITY, |m| m * gain / fa) * stat.weight(fb)
+}
+
+/// The cubic of one transfer row re-expanded exactly at `p_c`: per wheel `j` the
+/// coefficients `t0_j`, `t1_j` of `t_j(p_c + δp) = t0_j + t1_j·δp + t2_j·δp² + t3_j·δp³`,
+/// `e1_j` the bound of `|t_j − t0_j|` and `e2_j` of `|t_j − t0_j − t1_j·δp|` over
+/// `|δp| ≤ ρ`.
+struct Expansion {
+    t0: [C64; 4],
+    t1: [C64; 4],
+    e1: [f64; 4],
+    e2: [f64; 4],
+}
+
+fn expand(cu: &Cubic, pc: f64, rho: f64) -> Expansion {
+    let coef = |q: usize| {
+        let (a, b, c, d) = (cu.a[q], cu.b[q], cu.c[q], cu.d[q]);
+        let t0 = ((d * pc + c) * pc + b) * pc + a;
+        let t1 = (3.0 * d * pc + 2.0 * c) * pc + b;
+        let t2 = 3.0 * d * pc + c;
+        (t0, t1, t2, d)
+    };
+    let mut x = Expansion {
+        t0: [C64::new(0.0, 0.0); 4],
+        t1: [C64::new(0.0, 0.0); 4],
+        e1: [0.0; 4],
+        e2: [0.0; 4],
+    };
+    for j in 0..4 {
+        let (r0, r1, r2, r3) = coef(2 * j);
+        let (i0, i1, i2, i3) = coef(2 * j + 1);
+        x.t0[j] = C64::new(r0, i0);
+        x.t1[j] = C64::new(r1, i1);
+        x.e2[j] =
+            (r2 * r2 + i2 * i2).sqrt() * rho * rho + (r3 * r3 + i3 * i3).sqrt() * rho * rho * rho;
+        x.e1[j] = abs(x.t1[j]) * rho + x.e2[j];
+    }
+    x
+}
+
+impl Evaluator {
+    /// An upper bound of one car position's objective over the envelope's whole speed range
+    /// and every frequency of the band, from its transfer rows on the grid `t` (`t[k·nl +
+    /// l]`) and the loads' contact filters `filters`, for the peak statistics where
+    /// [`Envelope::why_not_certified`] derives a bound (`+∞` elsewhere): per load the largest
+    /// over the grid intervals of the certified search's first boxes with every phase free,
+    /// `(Σ_j (|t0_j| + e1_j))²` times the input's bound over the interval at the fastest
+    /// speed ([`rail_box_input`]), plus a wheel roughness's incoherent term; the loads
+    /// combined as the objective combines them (the largest, or the load weights' mean).
+    /// It bounds the interpolated model (the Catmull–Rom rows) the refinements and the
+    /// certificate read, as the certificate's own boxes do.
+    pub(super) fn position_bound(
+        &self,
+        model: &Model,
+        filters: &[InputFilter],
+        t: &[[C64; 4]],
+    ) -> f64 {
+        let env = &self.env;
+        if self.noise.is_some() || env.why_not_certified(model).is_some() {
+            return f64::INFINITY;
+        }
+        let (nl, freqs) = (self.loads.len(), &self.freqs);
+        let v_max = env.speeds_kmh.iter().copied().fold(0.0, f64::max);
+        let u_min = 3.6 / v_max;
+        let wheel = model.wheel_roughness.is_some();
+        let per_load: Vec<f64> = (0..nl)
+            .map(|l| {
+                (0..freqs.len().saturating_sub(1))
+                    .map(|k| {
+                        let x = expand(&interval_cubic(t, nl, freqs.len(), l, k), 0.5, 0.5);
+                        let (fa, fb) = (freqs[k], freqs[k + 1]);
+                        let na = fa * u_min;
+                        let m: [f64; 4] = std::array::from_fn(|j| abs(x.t0[j]) + x.e1[j]);
+                        let s: f64 = m.iter().sum();
+                        let mut b =
+                            s * s * rail_box_input(env.statistic, &filters[l], model, (fa, fb), na);
+                        if wheel {
+                            let sq: f64 = m.iter().map(|v| v * v).sum();
+                            b += sq
+                                * wheel_box_input(env.statistic, &filters[l], model, (fa, fb), na);
+                        }
+                        b
+                    })
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        if env.load_weights.is_empty() {
+            per_load.iter().copied().fold(0.0, f64::max)
+        } else {
+            let total: f64 = env.load_weights.iter().sum();
+            env.load_weights
+                .iter()
+                .zip(&per_load)
+                .map(|(w, b)| w * b / total)
+                .sum()
+        }
+    }
+}
+
 /// The bound of `|H|` over a box and what the search reads beside it ([`h_bound`]).
 struct HBound {
     /// At least `|H(p, n)|` everywhere in the box.
@@ -356,26 +494,8 @@ struct HBound {
 ///   plus `Σ_j` of the bound of `|t_j(p) − t0_j|`.
 fn h_bound(cu: &Cubic, dx: &[f64; 4], (pa, pb): (f64, f64), (na, nb): (f64, f64)) -> HBound {
     let (pc, rho) = (0.5 * (pa + pb), 0.5 * (pb - pa));
-    let coef = |q: usize| {
-        let (a, b, c, d) = (cu.a[q], cu.b[q], cu.c[q], cu.d[q]);
-        let t0 = ((d * pc + c) * pc + b) * pc + a;
-        let t1 = (3.0 * d * pc + 2.0 * c) * pc + b;
-        let t2 = 3.0 * d * pc + c;
-        (t0, t1, t2, d)
-    };
-    let mut t0 = [C64::new(0.0, 0.0); 4];
-    let mut t1 = [C64::new(0.0, 0.0); 4];
     // e2: the bound of |t − t0 − t1·δp| over |δp| ≤ ρ; e1: of |t − t0|
-    let (mut e1, mut e2) = ([0.0; 4], [0.0; 4]);
-    for j in 0..4 {
-        let (r0, r1, r2, r3) = coef(2 * j);
-        let (i0, i1, i2, i3) = coef(2 * j + 1);
-        t0[j] = C64::new(r0, i0);
-        t1[j] = C64::new(r1, i1);
-        e2[j] =
-            (r2 * r2 + i2 * i2).sqrt() * rho * rho + (r3 * r3 + i3 * i3).sqrt() * rho * rho * rho;
-        e1[j] = abs(t1[j]) * rho + e2[j];
-    }
+    let Expansion { t0, t1, e1, e2 } = expand(cu, pc, rho);
     let (c, r) = (PI * (na + nb), PI * (nb - na));
     let e: [C64; 4] = std::array::from_fn(|j| {
         // the leading wheel's offset is 0: its phase factor is 1 exactly

@@ -8,8 +8,8 @@ use std::f64::consts::PI;
 
 use crate::error::{Error, InvalidInput, Result};
 use crate::physics::contact_filter::InputFilter;
-use crate::physics::coupled::MultiCoupled;
 use crate::physics::coupled::{incoherent_gain, Coupled};
+use crate::physics::coupled::{MultiCoupled, MultiWorkspace};
 use crate::physics::model::{LoadCase, Model};
 use crate::physics::track::{lane_groups, Track};
 use crate::physics::vehicle::{Mat4, VehicleModel};
@@ -19,6 +19,17 @@ use super::*;
 
 /// One car position's result: worst case, grid statistic per load and speed, refinements.
 pub(super) type PositionResult = (Worst, Vec<Vec<f64>>, Vec<Refinement>);
+
+/// What the grid stage of one design leaves for its positions ([`Evaluator::grid_stage`]):
+/// the one plan of every position, the positions' offsets, m, their car centres and
+/// observation points, m along the rail, and the grid factorisations' dense fallbacks.
+pub(super) struct GridStage {
+    pub(super) mc: MultiCoupled,
+    pub(super) offsets: Vec<f64>,
+    pub(super) xv: Vec<f64>,
+    pub(super) xo: Vec<f64>,
+    pub(super) fallbacks: usize,
+}
 
 /// Evaluates the objective for designs that share a vehicle, loads and excitation. Holds
 /// what does not depend on the track: the frequency grid and the wheelset receptances.
@@ -170,54 +181,17 @@ impl Evaluator {
             return self.noise_design(model, track, layout, noise);
         }
         let a = model.layout.spacing();
-        let offsets = layout.offsets(a);
-        let np = offsets.len();
-        let xv: Vec<f64> = offsets.iter().map(|o| model.vehicle_x() + o).collect();
-        let xo: Vec<f64> = offsets.iter().map(|o| model.observation_x() + o).collect();
-        let mc = MultiCoupled::with_track(track, model, &xv, &xo, &self.loads)?;
-        let nl = self.loads.len();
-        let mut ws = mc.workspace();
-        let mut t: Vec<Vec<[C64; 4]>> = (0..np)
-            .map(|_| Vec::with_capacity(self.freqs.len() * nl))
-            .collect();
-        // the grid in lane groups (the same bits as one frequency at a time)
-        lane_groups(&self.freqs, |k, omegas| {
-            mc.factor_lanes(&mut ws, omegas)?;
-            let a_w = &self.a_w[k..k + omegas.len()];
-            for (p, tp) in t.iter_mut().enumerate() {
-                mc.position_transfers_lanes(&mut ws, p, a_w, tp)?;
-            }
-            Ok(())
-        })?;
-        let ws = RefCell::new(ws);
+        let (stage, t) = self.grid_stage(model, track, layout)?;
+        let np = stage.offsets.len();
+        let ws = RefCell::new(stage.mc.workspace());
         let mut per_position: Vec<Worst> = Vec::with_capacity(np);
         let mut grid = Vec::with_capacity(np);
         let mut refinements = Vec::new();
         let mut worst_idx = 0;
-        let mut dense_fallbacks = 0;
+        let mut dense_fallbacks = stage.fallbacks;
         for (p, tp) in t.into_iter().enumerate() {
-            // Off the grid, a plan of this position's points alone: its factorisation costs
-            // the segment lengths of one position instead of all (measured: about half of
-            // the one plan's for 16 positions, README "Track solver").
-            let (w, g, r) = if self.env.refine && np > 1 {
-                let single = Coupled::with_track(track, model, xv[p], &[xo[p]], &self.loads)?;
-                let exact = SingleExact {
-                    ws: RefCell::new(single.workspace()),
-                    coupled: &single,
-                    cache: TrackCache::default(),
-                };
-                let out = self.evaluate_position(model, &exact, mc.wheel_x[p], offsets[p], tp)?;
-                dense_fallbacks += exact.ws.borrow().dense_fallbacks();
-                out
-            } else {
-                let exact = MultiExact {
-                    mc: &mc,
-                    pos: p,
-                    ws: &ws,
-                    cache: TrackCache::default(),
-                };
-                self.evaluate_position(model, &exact, mc.wheel_x[p], offsets[p], tp)?
-            };
+            let ((w, g, r), fallbacks) = self.refine_position(model, track, &stage, &ws, p, tp)?;
+            dense_fallbacks += fallbacks;
             if p == 0 || w.value > per_position[worst_idx].value {
                 worst_idx = p;
                 refinements = r;
@@ -249,6 +223,88 @@ impl Evaluator {
             robust: None,
             worst_upper_bound,
         })
+    }
+
+    /// The grid stage of a design on `track` with the car at the positions of `layout`: the
+    /// one plan of every position ([`MultiCoupled`]) and each position's transfer rows on the
+    /// grid, `t[p][k·nl + l]`, one factorisation per grid frequency for every position (in
+    /// lane groups: the bits of one frequency at a time).
+    pub(super) fn grid_stage(
+        &self,
+        model: &Model,
+        track: &Track,
+        layout: &PositionLayout,
+    ) -> Result<(GridStage, Vec<Vec<[C64; 4]>>)> {
+        let offsets = layout.offsets(model.layout.spacing());
+        let np = offsets.len();
+        let xv: Vec<f64> = offsets.iter().map(|o| model.vehicle_x() + o).collect();
+        let xo: Vec<f64> = offsets.iter().map(|o| model.observation_x() + o).collect();
+        let mc = MultiCoupled::with_track(track, model, &xv, &xo, &self.loads)?;
+        let nl = self.loads.len();
+        let mut ws = mc.workspace();
+        let mut t: Vec<Vec<[C64; 4]>> = (0..np)
+            .map(|_| Vec::with_capacity(self.freqs.len() * nl))
+            .collect();
+        lane_groups(&self.freqs, |k, omegas| {
+            mc.factor_lanes(&mut ws, omegas)?;
+            let a_w = &self.a_w[k..k + omegas.len()];
+            for (p, tp) in t.iter_mut().enumerate() {
+                mc.position_transfers_lanes(&mut ws, p, a_w, tp)?;
+            }
+            Ok(())
+        })?;
+        let fallbacks = ws.dense_fallbacks();
+        drop(ws);
+        Ok((
+            GridStage {
+                mc,
+                offsets,
+                xv,
+                xo,
+                fallbacks,
+            },
+            t,
+        ))
+    }
+
+    /// Position `p` of a grid stage from its transfer rows `tp` ([`Evaluator::evaluate_position`]),
+    /// and the dense fallbacks of its exact solves. Off the grid, with several positions
+    /// and the refinement on, a plan of this position's points alone: its factorisation
+    /// costs the segment lengths of one position instead of all (measured: about half of
+    /// the one plan's for 16 positions, README "Track solver"); else the one plan through
+    /// `ws` (a workspace of `stage.mc`).
+    pub(super) fn refine_position<'s>(
+        &self,
+        model: &Model,
+        track: &Track,
+        stage: &'s GridStage,
+        ws: &RefCell<MultiWorkspace<'s>>,
+        p: usize,
+        tp: Vec<[C64; 4]>,
+    ) -> Result<(PositionResult, usize)> {
+        let np = stage.offsets.len();
+        let (wheel_x, offset) = (stage.mc.wheel_x[p], stage.offsets[p]);
+        if self.env.refine && np > 1 {
+            let single =
+                Coupled::with_track(track, model, stage.xv[p], &[stage.xo[p]], &self.loads)?;
+            let exact = SingleExact {
+                ws: RefCell::new(single.workspace()),
+                coupled: &single,
+                cache: TrackCache::default(),
+            };
+            let out = self.evaluate_position(model, &exact, wheel_x, offset, tp)?;
+            let fallbacks = exact.ws.borrow().dense_fallbacks();
+            Ok((out, fallbacks))
+        } else {
+            let exact = MultiExact {
+                mc: &stage.mc,
+                pos: p,
+                ws,
+                cache: TrackCache::default(),
+            };
+            let out = self.evaluate_position(model, &exact, wheel_x, offset, tp)?;
+            Ok((out, 0))
+        }
     }
 
     /// One car position at `offset` m (wheels at `wheel_x`), from its transfer rows on the
@@ -464,7 +520,7 @@ impl Evaluator {
 }
 
 /// The contact filter of each load of `loads` for `model` (MODEL.md §10).
-fn load_filters(model: &Model, loads: &[LoadCase]) -> Vec<InputFilter> {
+pub(super) fn load_filters(model: &Model, loads: &[LoadCase]) -> Vec<InputFilter> {
     loads
         .iter()
         .map(|l| crate::physics::contact::input_filter(model, l.payload_kg))

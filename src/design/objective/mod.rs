@@ -12,8 +12,9 @@
 //! validation), [`positions`] (the car positions), [`result`] (what an evaluation returns),
 //! [`checks`] (the input and grid checks), [`evaluator`] (the objective of one design),
 //! `exact` (the exact-solve cache), [`noise`] (the worst sound power over the envelope), `scan` (the grid and sub-grid scan), `cubic` and
-//! `phases` (its kernels), `polish` (the Brent polish), [`certify`] (the certified bound)
-//! and [`bands`] (band integrals). Every public item is re-exported here, so its path is
+//! `phases` (its kernels), `polish` (the Brent polish), [`certify`] (the certified bound),
+//! [`track_worst`] (the worst of one track over cars and positions, pruned) and [`bands`]
+//! (band integrals). Every public item is re-exported here, so its path is
 //! `crate::design::objective::Item`.
 
 pub mod bands;
@@ -32,6 +33,7 @@ mod scan;
 pub mod statistic;
 #[cfg(test)]
 mod tests;
+pub mod track_worst;
 
 pub use crate::numerics::quadrature::trapezoid;
 pub use bands::third_octave_bands;
@@ -46,9 +48,10 @@ pub use noise::{worst_noise, NoiseCase, WorstNoise};
 pub use positions::PositionLayout;
 pub use result::{DesignResult, Refinement, RobustStats, SampleSpread, Worst};
 pub use statistic::{PositionStat, SampleStat, Statistic};
+pub use track_worst::{worst_over_cars, TrackWorst, PRUNE_MARGIN};
 
 use cubic::Cubic;
-use evaluator::grid_inputs;
+use evaluator::{grid_inputs, load_filters};
 use exact::{ExactSolve, MultiExact, SingleExact, TrackCache};
 use phases::{grid_psd, put_phases, rows_by_part, Phases};
 use scan::{Combo, Scan, ScanScratch, POLISH};

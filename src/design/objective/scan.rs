@@ -84,6 +84,14 @@ pub(super) const BOUND_MARGIN: f64 = 1.5;
 /// winner's).
 pub(super) const POLISH: usize = 3;
 
+/// The Catmull–Rom cubic of load `l` on grid interval `k` (`k + 1 < nf`) of the transfer rows
+/// `t[k·nl + l]` on a grid of `nf` frequencies, the end rows repeated at the band's ends.
+pub(super) fn interval_cubic(t: &[[C64; 4]], nl: usize, nf: usize, l: usize, k: usize) -> Cubic {
+    let last = nf - 1;
+    let at = |i: usize| &t[i.min(last) * nl + l];
+    Cubic::new(at(k.saturating_sub(1)), at(k), at(k + 1), at(k + 2))
+}
+
 impl Scan<'_> {
     pub(super) fn nl(&self) -> usize {
         self.ev.loads.len()
@@ -99,16 +107,6 @@ impl Scan<'_> {
             f,
             v,
         )
-    }
-
-    /// An upper bound of the unweighted input `G_r(f, V)` of load `l`, m²/Hz, non-increasing
-    /// in `n = f/V` where `n·S_n(n)` is: what the certified bound reads. Without a contact
-    /// filter it is `G_r` itself; with one, `G_r` times the filter's least non-increasing
-    /// majorant `sup_{y≥ka}|H(y)|²` (the filter itself ripples; MODEL.md §10,
-    /// [`InputFilter::temporal_psd_bound`]).
-    #[inline]
-    pub(super) fn rail_input_bound(&self, l: usize, f: f64, v: f64) -> f64 {
-        self.filters[l].temporal_psd_bound(&self.model.irregularity, f, v)
     }
 
     /// `G_r·w` on the grid at speed `v` m/s, into `out`: one value per grid frequency
@@ -255,10 +253,7 @@ impl Scan<'_> {
     /// The Catmull–Rom cubic of load `l` on grid interval `k` (`k + 1 < freqs.len()`), the
     /// end rows repeated at the band's ends.
     pub(super) fn cubic(&self, l: usize, k: usize) -> Cubic {
-        let nl = self.nl();
-        let last = self.ev.freqs.len() - 1;
-        let at = |i: usize| &self.t[i.min(last) * nl + l];
-        Cubic::new(at(k.saturating_sub(1)), at(k), at(k + 1), at(k + 2))
+        interval_cubic(&self.t, self.nl(), self.ev.freqs.len(), l, k)
     }
 
     /// The sub-grid step for speed `v` m/s: at most the grid step, at least 8 per comb period.
