@@ -33,7 +33,6 @@
 
 use rayon::prelude::*;
 
-use crate::design::objective::worst_over_cars;
 use crate::design::objective::DesignResult;
 use crate::design::objective::Envelope;
 use crate::design::objective::Evaluator;
@@ -41,6 +40,7 @@ use crate::design::objective::PositionLayout;
 use crate::design::objective::RobustStats;
 use crate::design::objective::SampleStat;
 use crate::design::objective::DEFAULT_SAMPLES;
+use crate::design::objective::{stage_cars, worst_over_cars, worst_over_staged};
 use crate::error::Result;
 use crate::physics::model::LoadCases;
 use crate::physics::model::Model;
@@ -205,19 +205,21 @@ impl Robust {
         // the tolerance on this design's own layout (its count), before any solve
         check_position_tolerance(model, &format!(" at N = {}", model.layout.sleepers))?;
         let track = sample_track(model, &tol, self.env.seed, k);
+        let (cars, layouts) = self.cars_on(model);
+        let w = worst_over_cars(&car_args(&cars, &layouts), &track)?;
+        Ok((w.value, w.upper_bound))
+    }
+
+    /// The design `model` with each fleet car (its evaluator), and each car's positions
+    /// ([`Robust::layout`]).
+    fn cars_on(&self, model: &Model) -> (Vec<(&Evaluator, Model)>, Vec<PositionLayout>) {
         let cars: Vec<(&Evaluator, Model)> = self
             .fleet
             .iter()
             .map(|(name, ev)| (ev, with_car(model, ev, name)))
             .collect();
-        let layouts: Vec<PositionLayout> = cars.iter().map(|(_, m)| self.layout(m)).collect();
-        let args: Vec<(&Evaluator, &Model, &PositionLayout)> = cars
-            .iter()
-            .zip(&layouts)
-            .map(|((ev, m), l)| (*ev, m, l))
-            .collect();
-        let w = worst_over_cars(&args, &track)?;
-        Ok((w.value, w.upper_bound))
+        let layouts = cars.iter().map(|(_, m)| self.layout(m)).collect();
+        (cars, layouts)
     }
 
     /// The nominal objective of each car on the regular track of a design, the car at the
@@ -353,6 +355,17 @@ fn with_car(model: &Model, ev: &Evaluator, name: &str) -> Model {
     m
 }
 
+/// The arguments of [`worst_over_cars`] from [`Robust::cars_on`].
+fn car_args<'a>(
+    cars: &'a [(&'a Evaluator, Model)],
+    layouts: &'a [PositionLayout],
+) -> Vec<(&'a Evaluator, &'a Model, &'a PositionLayout)> {
+    cars.iter()
+        .zip(layouts)
+        .map(|((ev, m), l)| (*ev, m, l))
+        .collect()
+}
+
 impl Objective for Robust {
     fn base(&self) -> &Model {
         &self.base
@@ -364,11 +377,44 @@ impl Objective for Robust {
         if self.is_plain() {
             return self.fleet[0].1.evaluate(model);
         }
+        let nominal = self.checked_nominal(model)?;
+        let sampled = if self.samples_are_nominal() {
+            None
+        } else {
+            Some(
+                (0..self.samples as u64)
+                    .into_par_iter()
+                    .map(|k| self.sample_value_bound(model, k))
+                    .collect::<Result<Vec<_>>>()?,
+            )
+        };
+        self.compose(nominal, sampled)
+    }
+}
+
+impl Robust {
+    /// The nominal of every car ([`Robust::nominal`]), the position tolerance checked first.
+    fn checked_nominal(&self, model: &Model) -> Result<Vec<DesignResult>> {
         if self.samples > 0 {
             // the tolerance on this design's layout, before any solve
             check_position_tolerance(model, &format!(" at N = {}", model.layout.sleepers))?;
         }
-        let nominal = self.nominal(model)?;
+        self.nominal(model)
+    }
+
+    /// Whether every sample is the regular track on the nominal's positions (no samples, or
+    /// a zero tolerance): the samples are then the nominal's value, not computed.
+    fn samples_are_nominal(&self) -> bool {
+        self.samples == 0 || self.tolerance.as_ref().is_none_or(Tolerance::is_zero)
+    }
+
+    /// The design's result from its cars' nominal results and its samples' `(value, bound)`
+    /// (`None` where [`Robust::samples_are_nominal`]).
+    fn compose(
+        &self,
+        nominal: Vec<DesignResult>,
+        sampled: Option<Vec<(f64, Option<f64>)>>,
+    ) -> Result<DesignResult> {
         let mut wi = 0;
         for (i, r) in nominal.iter().enumerate() {
             if r.value > nominal[wi].value {
@@ -381,27 +427,20 @@ impl Objective for Robust {
             .zip(&nominal)
             .map(|((n, _), r)| (n.clone(), r.value))
             .collect();
-        let nominal_value = nominal[wi].value;
+        let nominal_value = nominal.get(wi).map_or(f64::NAN, |r| r.value);
         // a bound of every car bounds the worst car (the fleet's nominal)
         let nominal_bound = nominal
             .iter()
             .map(|r| r.worst_upper_bound)
             .try_fold(f64::NEG_INFINITY, |m, b| b.map(|b| m.max(b)));
         let fallbacks: usize = nominal.iter().map(|r| r.dense_fallbacks).sum();
-        let zero = self.tolerance.as_ref().is_none_or(Tolerance::is_zero);
-        let (samples, bounds): (Vec<f64>, Vec<Option<f64>>) = if zero {
+        let (samples, bounds): (Vec<f64>, Vec<Option<f64>>) = match sampled {
             // every sample is the regular track on the nominal's positions: its value
-            (
+            None => (
                 vec![nominal_value; self.samples],
                 vec![nominal_bound; self.samples],
-            )
-        } else {
-            (0..self.samples as u64)
-                .into_par_iter()
-                .map(|k| self.sample_value_bound(model, k))
-                .collect::<Result<Vec<_>>>()?
-                .into_iter()
-                .unzip()
+            ),
+            Some(v) => v.into_iter().unzip(),
         };
         // Per sample a bound of its value: the mean, the order statistics (p90 by linear
         // interpolation between two of them) and the worst of the bounds are at least those
@@ -439,6 +478,102 @@ impl Objective for Robust {
         });
         Ok(result)
     }
+
+    /// Whether the tolerance samples of `other` on a design are the tracks of this
+    /// objective's samples and can take their grid stages from this objective's
+    /// ([`evaluate_shared`]): both sampled (non-zero tolerance), the same base model (so the
+    /// same tolerance, track and cars), samples, seed, fleet and car positions.
+    fn samples_shared_with(&self, other: &Robust) -> bool {
+        let (a, b) = (&self.env, &other.env);
+        !self.samples_are_nominal()
+            && !other.samples_are_nominal()
+            && self.base == other.base
+            && self.samples == other.samples
+            && a.seed == b.seed
+            && a.vehicles == b.vehicles
+            && a.track_positions == b.track_positions
+            && a.track_span_m == b.track_span_m
+    }
+}
+
+/// The objectives `objs` (the line types of one study, say) of one design, their tolerance
+/// samples sharing grid stages where they can: the objectives whose samples are the same
+/// tracks ([`Robust::samples_shared_with`]) take every sample's grid stage (the transfer
+/// rows of every car position, one factorisation per frequency) from the one of them with
+/// the most loads, once per sample and car ([`stage_cars`], [`worst_over_staged`]: each
+/// objective's rows of the loads it has; a car whose loads, grid or positions the stage does
+/// not hold computes its own). Every result is [`Objective::evaluate`]'s, bit for bit. An
+/// error names the objective it came from (its index in `objs`).
+pub fn evaluate_shared(
+    objs: &[&Robust],
+    model: &Model,
+) -> std::result::Result<Vec<DesignResult>, (usize, crate::error::Error)> {
+    let mut out: Vec<Option<DesignResult>> = vec![None; objs.len()];
+    let mut nominal: Vec<Option<Vec<DesignResult>>> = vec![None; objs.len()];
+    // those of `objs` sampled, grouped by shared samples: the group's first member leads
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (i, o) in objs.iter().enumerate() {
+        if o.is_plain() || o.samples_are_nominal() {
+            out[i] = Some(o.evaluate(model).map_err(|e| (i, e))?);
+            continue;
+        }
+        nominal[i] = Some(o.checked_nominal(model).map_err(|e| (i, e))?);
+        match groups
+            .iter_mut()
+            .find(|g| objs[g[0]].samples_shared_with(o))
+        {
+            Some(g) => g.push(i),
+            None => groups.push(vec![i]),
+        }
+    }
+    for g in &groups {
+        // the donor of the grid stages: the member with the most loads (summed over cars)
+        let loads =
+            |i: usize| -> usize { objs[i].fleet.iter().map(|(_, e)| e.loads().len()).sum() };
+        let donor = g
+            .iter()
+            .copied()
+            .max_by_key(|&i| (loads(i), std::cmp::Reverse(i)))
+            .unwrap_or(g[0]);
+        let d = objs[donor];
+        let tol = d.tolerance.clone().unwrap_or_default();
+        let per_sample: Vec<Vec<(f64, Option<f64>)>> = (0..d.samples as u64)
+            .into_par_iter()
+            .map(|k| {
+                let track = sample_track(model, &tol, d.env.seed, k);
+                let (cars, layouts) = d.cars_on(model);
+                let stages =
+                    stage_cars(&car_args(&cars, &layouts), &track).map_err(|e| (donor, e))?;
+                g.iter()
+                    .map(|&i| {
+                        let (cars, layouts) = objs[i].cars_on(model);
+                        worst_over_staged(&car_args(&cars, &layouts), &track, &stages)
+                            .map(|w| (w.value, w.upper_bound))
+                            .map_err(|e| (i, e))
+                    })
+                    .collect()
+            })
+            .collect::<std::result::Result<_, _>>()?;
+        for (j, &i) in g.iter().enumerate() {
+            let sampled = per_sample.iter().map(|s| s[j]).collect();
+            let nom = nominal[i].take().unwrap_or_default();
+            out[i] = Some(objs[i].compose(nom, Some(sampled)).map_err(|e| (i, e))?);
+        }
+    }
+    out.into_iter()
+        .enumerate()
+        .map(|(i, r)| {
+            r.ok_or_else(|| {
+                (
+                    i,
+                    crate::error::Error::Failure {
+                        what: "robust objective",
+                        detail: "a design was not evaluated".into(),
+                    },
+                )
+            })
+        })
+        .collect()
 }
 
 /// Fill in [`RobustStats::prob_best`] across the designs of one sweep (ascending count):

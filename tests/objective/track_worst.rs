@@ -126,3 +126,57 @@ fn no_pruning_where_it_does_not_apply() {
     };
     check(&no_refine, false);
 }
+
+/// Line types of one study evaluated together: the two whose samples are the same tracks
+/// share their grid stages (the one with the loads AW0, AW2 takes them from the one with AW0,
+/// AW2, AW3, at other speeds and load weights), a third of another seed has its own; every
+/// result is the objective's own evaluation, field for field and bit for bit.
+#[test]
+fn line_types_sharing_grid_stages_give_their_own_results() {
+    use sleeper_spacing::design::robust::{evaluate_shared, Objective, Robust};
+    let mut m = cars().swap_remove(0);
+    m.vehicle = Model::default().vehicle;
+    m.loads = Model::default().loads;
+    let base = Envelope {
+        samples: Some(3),
+        seed: 3,
+        track_positions: 4,
+        track_span_m: Some(3.0),
+        vehicles: vec!["metro-a".into(), "metro-b".into()],
+        ..Envelope::default()
+    };
+    let urban = Envelope {
+        speeds_kmh: vec![40.0, 80.0],
+        loads: vec!["AW0".into(), "AW2".into(), "AW3".into()],
+        ..base.clone()
+    };
+    let suburban = Envelope {
+        speeds_kmh: vec![60.0, 120.0],
+        loads: vec!["AW0".into(), "AW2".into()],
+        load_weights: vec![0.6, 0.4],
+        ..base.clone()
+    };
+    let other = Envelope {
+        seed: 4,
+        ..suburban.clone()
+    };
+    let objs: Vec<Robust> = [&suburban, &urban, &other]
+        .iter()
+        .map(|e| Robust::new(&m, e).unwrap())
+        .collect();
+    let refs: Vec<&Robust> = objs.iter().collect();
+    let shared = evaluate_shared(&refs, &m).map_err(|(_, e)| e).unwrap();
+    for (o, r) in objs.iter().zip(&shared) {
+        let own = o.evaluate(&m).unwrap();
+        assert_eq!(
+            serde_json::to_string(&own).unwrap(),
+            serde_json::to_string(r).unwrap()
+        );
+        assert_eq!(r.robust.as_ref().unwrap().samples.len(), 3);
+    }
+    // the samples differ between the seeds (the third is not a copy of the first)
+    assert_ne!(
+        shared[0].robust.as_ref().unwrap().samples,
+        shared[2].robust.as_ref().unwrap().samples
+    );
+}

@@ -48,10 +48,12 @@ pub use noise::{worst_noise, NoiseCase, WorstNoise};
 pub use positions::PositionLayout;
 pub use result::{DesignResult, Refinement, RobustStats, SampleSpread, Worst};
 pub use statistic::{PositionStat, SampleStat, Statistic};
-pub use track_worst::{worst_over_cars, TrackWorst, PRUNE_MARGIN};
+pub use track_worst::{
+    stage_cars, worst_over_cars, worst_over_staged, CarStage, TrackWorst, PRUNE_MARGIN,
+};
 
 use cubic::Cubic;
-use evaluator::{grid_inputs, load_filters};
+use evaluator::{grid_inputs, load_filters, GridStage};
 use exact::{ExactSolve, MultiExact, SingleExact, TrackCache};
 use phases::{grid_psd, put_phases, rows_by_part, Phases};
 use scan::{Combo, Scan, ScanScratch, POLISH};

@@ -15,8 +15,9 @@
 use std::cell::RefCell;
 
 use crate::error::Result;
-use crate::physics::model::Model;
+use crate::physics::model::{LoadCase, Model};
 use crate::physics::track::Track;
+use crate::C64;
 
 use super::*;
 
@@ -50,12 +51,7 @@ pub fn worst_over_cars(
     cars: &[(&Evaluator, &Model, &PositionLayout)],
     track: &Track,
 ) -> Result<TrackWorst> {
-    let prunable = cars.iter().all(|(ev, m, _)| {
-        ev.noise.is_none()
-            && ev.env.position_stat == PositionStat::Worst
-            && ev.env.why_not_certified(m).is_none()
-    });
-    if !prunable {
+    if !prunable(cars) {
         let mut out = TrackWorst {
             value: f64::NEG_INFINITY,
             upper_bound: Some(f64::NEG_INFINITY),
@@ -74,25 +70,101 @@ pub fn worst_over_cars(
         }
         return Ok(out);
     }
-    let mut stages = Vec::with_capacity(cars.len());
-    let mut rows = Vec::with_capacity(cars.len());
+    let stages = stage_cars(cars, track)?;
+    worst_over_staged(cars, track, &stages)
+}
+
+/// One car's grid stage on one track ([`stage_cars`]): what [`worst_over_staged`] reads, for
+/// this car's objective and for the objectives of other envelopes that share its grid (their
+/// loads among this stage's loads, the same grid, car and positions).
+pub struct CarStage {
+    stage: GridStage,
+    /// The transfer rows, `rows[p][k·nl + l]` for the loads `loads`.
+    rows: Vec<Vec<[C64; 4]>>,
+    loads: Vec<LoadCase>,
+    freqs: Vec<f64>,
+    /// The design with the car the stage was computed for.
+    model: Model,
+    layout: PositionLayout,
+}
+
+/// The grid stage of every car of `cars` on `track` (as [`worst_over_cars`] takes them),
+/// the layouts checked first.
+pub fn stage_cars(
+    cars: &[(&Evaluator, &Model, &PositionLayout)],
+    track: &Track,
+) -> Result<Vec<CarStage>> {
+    cars.iter()
+        .map(|(ev, m, layout)| {
+            layout.validate("envelope.")?;
+            layout.check_geometry(m, "envelope.")?;
+            let (stage, rows) = ev.grid_stage(m, track, layout)?;
+            Ok(CarStage {
+                stage,
+                rows,
+                loads: ev.loads.clone(),
+                freqs: ev.freqs.clone(),
+                model: (*m).clone(),
+                layout: **layout,
+            })
+        })
+        .collect()
+}
+
+/// [`worst_over_cars`] from grid stages computed before ([`stage_cars`], `stages[c]` for car
+/// `c`), possibly for another envelope: a car whose stage has its grid, car, positions and
+/// every one of its loads takes its rows from the stage (the transfer rows of a load do not
+/// depend on the other loads: the same bits); any other car computes its own. The same
+/// pruning, the same result bit for bit.
+pub fn worst_over_staged(
+    cars: &[(&Evaluator, &Model, &PositionLayout)],
+    track: &Track,
+    stages: &[CarStage],
+) -> Result<TrackWorst> {
+    if !prunable(cars) {
+        return worst_over_cars(cars, track);
+    }
+    let mut own: Vec<Option<CarStage>> = Vec::with_capacity(cars.len());
+    let mut rows: Vec<Vec<Vec<[C64; 4]>>> = Vec::with_capacity(cars.len());
+    for (c, &(ev, m, layout)) in cars.iter().enumerate() {
+        match stages.get(c).and_then(|s| s.rows_for(ev, m, layout)) {
+            Some(r) => {
+                own.push(None);
+                rows.push(r);
+            }
+            None => {
+                let mut s = stage_cars(&[(ev, m, layout)], track)?;
+                let s = s.pop().ok_or_else(|| crate::error::Error::Failure {
+                    what: "objective",
+                    detail: "no grid stage".into(),
+                })?;
+                rows.push(Vec::new());
+                own.push(Some(s));
+            }
+        }
+    }
+    for (r, o) in rows.iter_mut().zip(own.iter_mut()) {
+        if let Some(s) = o {
+            *r = std::mem::take(&mut s.rows);
+        }
+    }
+    let stage_of = |c: usize| -> &GridStage {
+        match &own[c] {
+            Some(s) => &s.stage,
+            None => &stages[c].stage,
+        }
+    };
     // (bound, car, position)
     let mut order: Vec<(f64, usize, usize)> = Vec::new();
-    for (c, (ev, m, layout)) in cars.iter().enumerate() {
-        layout.validate("envelope.")?;
-        layout.check_geometry(m, "envelope.")?;
-        let (stage, t) = ev.grid_stage(m, track, layout)?;
+    for (c, &(ev, m, _)) in cars.iter().enumerate() {
         let filters = load_filters(m, &ev.loads);
-        for (p, tp) in t.iter().enumerate() {
+        for (p, tp) in rows[c].iter().enumerate() {
             order.push((ev.position_bound(m, &filters, tp), c, p));
         }
-        stages.push(stage);
-        rows.push(t);
     }
     order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-    let workspaces: Vec<_> = stages
-        .iter()
-        .map(|s| RefCell::new(s.mc.workspace()))
+    let workspaces: Vec<_> = (0..cars.len())
+        .map(|c| RefCell::new(stage_of(c).mc.workspace()))
         .collect();
     let mut out = TrackWorst {
         value: f64::NEG_INFINITY,
@@ -106,10 +178,58 @@ pub fn worst_over_cars(
         }
         let (ev, m, _) = cars[c];
         let tp = std::mem::take(&mut rows[c][p]);
-        let ((w, _, _), _) = ev.refine_position(m, track, &stages[c], &workspaces[c], p, tp)?;
+        let ((w, _, _), _) = ev.refine_position(m, track, stage_of(c), &workspaces[c], p, tp)?;
         out.value = out.value.max(w.value);
         out.upper_bound = out.upper_bound.zip(w.upper_bound).map(|(a, b)| a.max(b));
         out.refined += 1;
     }
     Ok(out)
+}
+
+/// Whether every car's objective is the worst over positions of a peak statistic with a
+/// derived bound, and refines with several positions (each refined position then takes a
+/// plan of its own, never the stage's: a shared stage's plan holds another envelope's loads).
+fn prunable(cars: &[(&Evaluator, &Model, &PositionLayout)]) -> bool {
+    cars.iter().all(|(ev, m, layout)| {
+        ev.noise.is_none()
+            && ev.env.position_stat == PositionStat::Worst
+            && ev.env.why_not_certified(m).is_none()
+            && ev.env.refine
+            && layout.offsets(m.layout.spacing()).len() > 1
+    })
+}
+
+impl CarStage {
+    /// The rows of this stage for the objective of `ev` on the design `m` with the car at
+    /// `layout`, `rows[p][k·nl + l]` in `ev`'s load order: `None` unless the stage has the
+    /// same grid, design (car included), positions and every load of `ev`.
+    fn rows_for(
+        &self,
+        ev: &Evaluator,
+        m: &Model,
+        layout: &PositionLayout,
+    ) -> Option<Vec<Vec<[C64; 4]>>> {
+        if self.freqs != ev.freqs || self.model != *m || self.layout != *layout {
+            return None;
+        }
+        let map: Vec<usize> = ev
+            .loads
+            .iter()
+            .map(|l| self.loads.iter().position(|s| s == l))
+            .collect::<Option<_>>()?;
+        let (nl, nls) = (map.len(), self.loads.len());
+        let nf = self.freqs.len();
+        Some(
+            self.rows
+                .iter()
+                .map(|tp| {
+                    let mut r = Vec::with_capacity(nf * nl);
+                    for k in 0..nf {
+                        r.extend(map.iter().map(|&j| tp[k * nls + j]));
+                    }
+                    r
+                })
+                .collect(),
+        )
+    }
 }

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 
 use crate::design::decay::{en15461, En15461Options};
-use crate::design::robust::{Objective, Robust};
+use crate::design::robust::{evaluate_shared, Objective, Robust};
 use crate::error::{Error, Result};
 use crate::study::results::{CaseResult, DecayRow};
 use crate::study::spec::ResolvedStudy;
@@ -20,19 +20,54 @@ use super::{name_case, CaseKey, Progress};
 /// Compute one case (no I/O).
 pub fn compute_case(s: &ResolvedStudy, ev: &Robust, line: usize, n: usize) -> Result<CaseResult> {
     let design = ev.evaluate_count(n)?;
+    Ok(case_result(s, line, n, design, count_decay(s, n)?))
+}
+
+/// The EN 15461 decay rates of count `n` of the study's model (the same for every line type).
+fn count_decay(s: &ResolvedStudy, n: usize) -> Result<Vec<DecayRow>> {
     let mut m = s.model.clone();
     m.layout.sleepers = n;
-    let decay = en15461(&m, &En15461Options::default())?
+    Ok(en15461(&m, &En15461Options::default())?
         .iter()
         .map(DecayRow::from)
-        .collect();
-    Ok(CaseResult {
+        .collect())
+}
+
+fn case_result(
+    s: &ResolvedStudy,
+    line: usize,
+    n: usize,
+    design: crate::design::objective::DesignResult,
+    decay: Vec<DecayRow>,
+) -> CaseResult {
+    CaseResult {
         fingerprint: Kind::Count { n }.fingerprint(s, line),
         line_type: s.line_types[line].name.clone(),
         sleepers: n,
         design,
         decay,
-    })
+    }
+}
+
+/// The cases of count `n` of the line types `lines` of one study (`evs[i]` the objective of
+/// `lines[i]`), computed together: line types whose tolerance samples are the same tracks
+/// share their grid stages ([`evaluate_shared`]); each case is [`compute_case`]'s, bit for
+/// bit. An error names its line type (its index in `lines`).
+pub fn compute_cases(
+    s: &ResolvedStudy,
+    evs: &[&Robust],
+    lines: &[usize],
+    n: usize,
+) -> std::result::Result<Vec<CaseResult>, (usize, Error)> {
+    let mut m = s.model.clone();
+    m.layout.sleepers = n;
+    let designs = evaluate_shared(evs, &m)?;
+    let decay = count_decay(s, n).map_err(|e| (0, e))?;
+    Ok(lines
+        .iter()
+        .zip(designs)
+        .map(|(&line, d)| case_result(s, line, n, d, decay.clone()))
+        .collect())
 }
 
 /// Every line type's grid must resolve its track's sharpest in-band resonance
@@ -207,19 +242,33 @@ pub(super) fn compute_missing(
     progress: &dyn Progress,
 ) -> Result<()> {
     let evs = evaluators(studies, todo)?;
-    todo.par_iter().try_for_each(|k| -> Result<()> {
+    // the cases of one count of one study together (their line types may share grid stages)
+    let mut groups: BTreeMap<(usize, usize), Vec<&CaseKey>> = BTreeMap::new();
+    for k in todo {
+        groups.entry((k.study, k.sleepers)).or_default().push(k);
+    }
+    let groups: Vec<Vec<&CaseKey>> = groups.into_values().collect();
+    groups.par_iter().try_for_each(|keys| -> Result<()> {
         stop_if_cancelled(progress)?;
-        let s = &studies[k.study];
-        let ev = evs
-            .get(&(k.study, k.line))
-            .ok_or_else(|| Error::Numerical {
-                what: "batch",
-                frequency_hz: f64::NAN,
-                detail: "missing evaluator".into(),
-            })?;
-        let c = compute_case(s, ev, k.line, k.sleepers).map_err(|e| name_case(e, s, k))?;
-        Store::new(out, s).save(k.line, Kind::Count { n: k.sleepers }, &c)?;
-        progress.case_done(k.study);
+        let (si, n) = (keys[0].study, keys[0].sleepers);
+        let s = &studies[si];
+        let group_evs: Vec<&Robust> = keys
+            .iter()
+            .map(|k| {
+                evs.get(&(k.study, k.line)).ok_or_else(|| Error::Numerical {
+                    what: "batch",
+                    frequency_hz: f64::NAN,
+                    detail: "missing evaluator".into(),
+                })
+            })
+            .collect::<Result<_>>()?;
+        let lines: Vec<usize> = keys.iter().map(|k| k.line).collect();
+        let cases =
+            compute_cases(s, &group_evs, &lines, n).map_err(|(i, e)| name_case(e, s, keys[i]))?;
+        for (k, c) in keys.iter().zip(cases) {
+            Store::new(out, s).save(k.line, Kind::Count { n: k.sleepers }, &c)?;
+            progress.case_done(k.study);
+        }
         Ok(())
     })
 }
