@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::design::objective::Envelope;
 use crate::design::objective::PositionLayout;
+use crate::design::objective::{worst_over_cars, Evaluator};
 use crate::design::robust::quantile;
 use crate::design::robust::sample_count;
 use crate::design::robust::sample_statistic;
@@ -243,17 +244,25 @@ impl<'a> PatternObjective<'a> {
         m
     }
 
+    /// The worst car's objective on `track` ([`worst_over_cars`]: the pairs of car and
+    /// position that cannot hold it skipped, the same value).
     fn worst_car(&self, model: &Model, track: &Track) -> Result<f64> {
-        let mut worst = f64::NEG_INFINITY;
-        for (name, ev) in self.robust.fleet() {
-            let mut m = model.clone();
-            if !name.is_empty() {
-                m.vehicle = ev.base().vehicle.clone();
-                m.loads = ev.base().loads.clone();
-            }
-            worst = worst.max(ev.evaluate_track_with(&m, track, &self.layout)?.value);
-        }
-        Ok(worst)
+        let cars: Vec<(&Evaluator, Model)> = self
+            .robust
+            .fleet()
+            .iter()
+            .map(|(name, ev)| {
+                let mut m = model.clone();
+                if !name.is_empty() {
+                    m.vehicle = ev.base().vehicle.clone();
+                    m.loads = ev.base().loads.clone();
+                }
+                (ev, m)
+            })
+            .collect();
+        let args: Vec<(&Evaluator, &Model, &PositionLayout)> =
+            cars.iter().map(|(ev, m)| (*ev, m, &self.layout)).collect();
+        Ok(worst_over_cars(&args, track)?.value)
     }
 
     /// The objective of one layout with its statistics.
