@@ -122,16 +122,36 @@ impl Scan<'_> {
         // bounded; the target only grows); `done`: of the boxes that could not be split
         let (mut settled, mut done) = (0.0_f64, f64::NEG_INFINITY);
         let mut heap = BinaryHeap::new();
-        let mut consider = |b: CertBox, heap: &mut BinaryHeap<CertBox>, target: f64| {
-            if b.bound <= target {
-                settled = settled.max(b.bound);
-            } else {
-                heap.push(b);
-            }
-        };
+        let consider =
+            |b: CertBox, heap: &mut BinaryHeap<CertBox>, settled: &mut f64, target: f64| {
+                if b.bound <= target {
+                    *settled = settled.max(b.bound);
+                } else {
+                    heap.push(b);
+                }
+            };
         for &l in loads {
             for k in 0..freqs.len() - 1 {
                 let n = (freqs[k] * u_range.0, freqs[k + 1] * u_range.1);
+                // A box whose bound with every phase free is at most the best value and the
+                // largest settled bound would be settled without raising either, and its
+                // centre is below the best value: the same search without bounding it (the
+                // margin covers the rounding of the two bounds' sums).
+                let floor = best.0.min(settled);
+                if floor > 0.0 {
+                    let cu = self.cubic(l, k);
+                    let free = free_phase_bound(
+                        &cu,
+                        self.ev.env.statistic,
+                        &self.filters[l],
+                        self.model,
+                        (freqs[k], freqs[k + 1]),
+                        n.0,
+                    );
+                    if free * (1.0 + 1e-12) <= floor {
+                        continue;
+                    }
+                }
                 let b = self.box_bound(l, k, (0.0, 1.0), n, u_range);
                 if let Some((value, f, u)) = b.centre {
                     if value > best.0 {
@@ -147,7 +167,7 @@ impl Scan<'_> {
                     n,
                     split_n: b.split_n,
                 };
-                consider(cb, &mut heap, target);
+                consider(cb, &mut heap, &mut settled, target);
             }
         }
         let mut splits = 0;
@@ -180,7 +200,7 @@ impl Scan<'_> {
                     split_n: b.split_n,
                     ..parent
                 };
-                consider(cb, &mut heap, best.0 * (1.0 + tol));
+                consider(cb, &mut heap, &mut settled, best.0 * (1.0 + tol));
             }
         }
         let left = heap.peek().map_or(f64::NEG_INFINITY, |c| c.bound);
@@ -402,6 +422,37 @@ fn expand(cu: &Cubic, pc: f64, rho: f64) -> Expansion {
     x
 }
 
+/// The bound of the model over one grid interval's whole cubic (`p ∈ [0, 1]`, the rows
+/// `cu`) and the wavenumbers from `n_a` up, every wheel phase free: `(Σ_j (|t0_j| + e1_j))²`
+/// times the rail input's bound ([`rail_box_input`]), plus a wheel roughness's incoherent
+/// term `Σ_j (|t0_j| + e1_j)²` times its input's bound ([`free_phase_rows`]). It is at least
+/// [`Scan::box_bound`] of the interval's whole box at any wavenumbers (the same expansion;
+/// its per-bogie bound is at most `|t0_i| + |t0_j| + e1_i + e1_j`), and needs no phase.
+fn free_phase_bound(
+    cu: &Cubic,
+    stat: Statistic,
+    filter: &InputFilter,
+    model: &Model,
+    (fa, fb): (f64, f64),
+    na: f64,
+) -> f64 {
+    let (s, sq) = free_phase_rows(cu);
+    let mut b = s * s * rail_box_input(stat, filter, model, (fa, fb), na);
+    if model.wheel_roughness.is_some() {
+        b += sq * wheel_box_input(stat, filter, model, (fa, fb), na);
+    }
+    b
+}
+
+/// `(Σ_j m_j, Σ_j m_j²)`, `m_j = |t0_j| + e1_j` at least `|t_j(p)|` over the whole interval
+/// (`p ∈ [0, 1]`, the cubic expanded at its centre, [`expand`]): `Σ_j m_j` bounds `|H|` for
+/// every phase, `Σ_j m_j²` bounds `Σ_j |t_j|²`.
+fn free_phase_rows(cu: &Cubic) -> (f64, f64) {
+    let x = expand(cu, 0.5, 0.5);
+    let m: [f64; 4] = std::array::from_fn(|j| abs(x.t0[j]) + x.e1[j]);
+    (m.iter().sum(), m.iter().map(|v| v * v).sum())
+}
+
 impl Evaluator {
     /// An upper bound of one car position's objective over the envelope's whole speed range
     /// and every frequency of the band, from its transfer rows on the grid `t` (`t[k·nl +
@@ -426,24 +477,20 @@ impl Evaluator {
         let (nl, freqs) = (self.loads.len(), &self.freqs);
         let v_max = env.speeds_kmh.iter().copied().fold(0.0, f64::max);
         let u_min = 3.6 / v_max;
-        let wheel = model.wheel_roughness.is_some();
         let per_load: Vec<f64> = (0..nl)
             .map(|l| {
                 (0..freqs.len().saturating_sub(1))
                     .map(|k| {
-                        let x = expand(&interval_cubic(t, nl, freqs.len(), l, k), 0.5, 0.5);
+                        let cu = interval_cubic(t, nl, freqs.len(), l, k);
                         let (fa, fb) = (freqs[k], freqs[k + 1]);
-                        let na = fa * u_min;
-                        let m: [f64; 4] = std::array::from_fn(|j| abs(x.t0[j]) + x.e1[j]);
-                        let s: f64 = m.iter().sum();
-                        let mut b =
-                            s * s * rail_box_input(env.statistic, &filters[l], model, (fa, fb), na);
-                        if wheel {
-                            let sq: f64 = m.iter().map(|v| v * v).sum();
-                            b += sq
-                                * wheel_box_input(env.statistic, &filters[l], model, (fa, fb), na);
-                        }
-                        b
+                        free_phase_bound(
+                            &cu,
+                            env.statistic,
+                            &filters[l],
+                            model,
+                            (fa, fb),
+                            fa * u_min,
+                        )
                     })
                     .fold(0.0, f64::max)
             })
@@ -587,6 +634,33 @@ mod tests {
             );
             assert!(got <= s + 1e-6, "θc {tc}, w {w}: {got} above sampled {s}");
         }
+    }
+
+    /// With every phase free, the rows' bound of a whole grid interval is at least the box
+    /// bound of that interval at any wavenumbers (what lets the first pass skip a box) and at
+    /// least a dense sampling of `|H|` over a comb-wide range.
+    #[test]
+    fn free_phase_bound_is_above_the_interval_box() {
+        let row = |f: f64| -> [C64; 4] {
+            std::array::from_fn(|j| {
+                let amp = C64::new(1.0 + 0.3 * j as f64, 0.2 * j as f64 - 0.1);
+                amp / C64::new(1200.4 + 0.2 * j as f64 - f, 0.5)
+            })
+        };
+        let cu = Cubic::new(&row(1199.0), &row(1200.0), &row(1201.0), &row(1202.0));
+        let dx = [0.0, -2.5, -12.6, -15.1];
+        let (free, sq) = free_phase_rows(&cu);
+        for n in [(54.0, 60.0), (59.0, 59.3), (59.1, 59.101), (10.0, 200.0)] {
+            let hb = h_bound(&cu, &dx, (0.0, 1.0), n);
+            assert!(
+                free >= hb.bound * (1.0 - 1e-12),
+                "{n:?}: {free} < {}",
+                hb.bound
+            );
+            assert!(sq >= hb.sq_bound * (1.0 - 1e-12), "{n:?}");
+        }
+        let s = sampled_max(&cu, &dx, (0.0, 1.0), (54.0, 60.0), 300);
+        assert!(free >= s, "{free} < sampled {s}");
     }
 
     /// The box bound of `|H|` is at least a dense sampling of `|H|` over the box for boxes
