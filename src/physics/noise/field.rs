@@ -14,6 +14,15 @@
 //! trapezoid rule along the rail grid. The sleeper moves `u_s = u_r·k_p/(k_p + k_b − ω²M_s)`
 //! ([`crate::physics::model::Support::sleeper_transmissibility`]).
 //!
+//! The per-frequency work splits in two ([`NoiseField::band_velocities`] is the one then the
+//! other, the same arithmetic in the same order). The **basis** ([`NoiseField::basis`],
+//! [`NoiseBasis`]): the factorisation, the four solves, the 4×4 receptance among the wheels
+//! `α_R`, the sleeper transmissibility and the three Gram matrices of the quadratic forms;
+//! it depends on the track, the wheels' positions and the band grid only, never on the load
+//! or the speed, so fields that differ only in those share it ([`NoiseField::basis_key`]).
+//! The **cheap part** per load and speed ([`NoiseField::band_velocities_with`]): the
+//! vehicle's receptance, the coupled 4×4 solve, the quadratic forms and the band integrals.
+//!
 //! The grid along the rail has `M = ⌈L/h⌉` intervals, `h` the bending wavelength of the
 //! Euler rail (`EI` as the model takes it) at the top band's upper edge over
 //! `points_per_wavelength`; its convergence is shown in `tests/response/noise.rs`.
@@ -64,6 +73,9 @@ pub struct NoiseField {
     /// The wheels' roughness (MODEL.md §10), if the model gives one: its incoherent term
     /// `Σ_j|t_j(x)|²·G_w` joins every velocity.
     wheel: Option<Spectrum>,
+    /// What the planned points and the factorisations depend on (the first part of
+    /// [`NoiseField::basis_key`]).
+    geometry: String,
 }
 
 impl NoiseField {
@@ -125,6 +137,11 @@ impl NoiseField {
                 .map(|c| input_filter(model, c.payload_kg))
                 .collect(),
             wheel: model.wheel_roughness.clone(),
+            geometry: format!(
+                "{track:?} wheels {:?} top {} ppw {points_per_wavelength}",
+                wheel_x.map(f64::to_bits),
+                top_hz.to_bits()
+            ),
         })
     }
 
@@ -137,6 +154,10 @@ impl NoiseField {
     /// `bands`, each integrated on a uniform grid of step at most `df_hz`:
     /// `out[load·speeds.len() + s][band]`. The rail's input `G_r` (and a wheel roughness's
     /// `G_w`, planned with the field) is filtered by the load's contact filter.
+    ///
+    /// It is [`NoiseField::basis`] (the factorisations) then
+    /// [`NoiseField::band_velocities_with`] (per load and speed), the same arithmetic in the
+    /// same order whether the basis is computed here or shared.
     pub fn band_velocities(
         &self,
         model: &Model,
@@ -144,12 +165,73 @@ impl NoiseField {
         df_hz: f64,
         speeds: &[f64],
     ) -> Result<Vec<Vec<BandVelocities>>> {
-        if !(df_hz.is_finite() && df_hz > 0.0) {
-            return Err(InvalidInput::new("df_hz", "must be finite and > 0", df_hz).into());
+        let basis = self.basis(bands, df_hz)?;
+        self.band_velocities_with(model, &basis, bands, df_hz, speeds)
+    }
+
+    /// What [`NoiseField::basis`] depends on, as text: the track (its `Debug` text, every
+    /// float in its shortest round-trip form), the bits of the wheels' positions, of the band
+    /// top and of the points per wavelength the rail grid was planned for (the planned points
+    /// follow from these), and the bits of the bands and of `df_hz` (the frequency grid). Two
+    /// fields with one key have bases equal bit for bit.
+    pub fn basis_key(&self, bands: &[Band], df_hz: f64) -> String {
+        let bits: Vec<[u64; 3]> = bands
+            .iter()
+            .map(|b| [b.0.to_bits(), b.1.to_bits(), b.2.to_bits()])
+            .collect();
+        format!("{} bands {bits:?} df {}", self.geometry, df_hz.to_bits())
+    }
+
+    /// The part of the field that depends on neither the load nor the speed, on the band
+    /// grids of `bands` (step at most `df_hz`): per frequency, from one factorisation of the
+    /// track and four solves, the receptances among the wheels `α(x_i, x_j)` and the three
+    /// Hermitian 4×4 Gram matrices `M_jk = Σ_t w_t·conj(α(x_t, x_j))·α(x_t, x_k)` of the rail
+    /// grid (trapezoid weights), the wheels (weight 1) and the rail seats (weight
+    /// `|u_s/u_r|²`, the sleeper transmissibility), about 1 KB per frequency. Frequencies are solved in ordered chunks
+    /// ([`par_frequencies`]), so the bits do not depend on the number of threads.
+    pub fn basis(&self, bands: &[Band], df_hz: f64) -> Result<NoiseBasis> {
+        check_df(df_hz)?;
+        let freqs: Vec<f64> = bands.iter().flat_map(|&b| band_grid(b, df_hz)).collect();
+        let at = par_frequencies(&freqs, |chunk| self.basis_chunk(chunk))?;
+        Ok(NoiseBasis {
+            key: self.basis_key(bands, df_hz),
+            at,
+        })
+    }
+
+    /// [`NoiseField::band_velocities`] from a basis of this field, bands and grid (the one
+    /// [`NoiseField::basis`] gives, or one shared by a field of the same
+    /// [`NoiseField::basis_key`]): per frequency and per load the 4×4 coupled solve of each
+    /// speed and the quadratic forms of the Grams, then the band integrals. A basis of
+    /// another key is refused.
+    pub fn band_velocities_with(
+        &self,
+        model: &Model,
+        basis: &NoiseBasis,
+        bands: &[Band],
+        df_hz: f64,
+        speeds: &[f64],
+    ) -> Result<Vec<Vec<BandVelocities>>> {
+        check_df(df_hz)?;
+        if basis.key != self.basis_key(bands, df_hz) {
+            return Err(Error::Failure {
+                what: "noise field",
+                detail: "the basis given was computed for another track, car position or \
+                         band grid"
+                    .to_string(),
+            });
         }
         let grids: Vec<Vec<f64>> = bands.iter().map(|&b| band_grid(b, df_hz)).collect();
         let freqs: Vec<f64> = grids.iter().flatten().copied().collect();
-        let unit = par_frequencies(&freqs, |chunk| self.unit_responses(chunk, speeds))?;
+        let unit: Vec<Vec<[f64; 3]>> = {
+            use rayon::prelude::*;
+            freqs
+                .par_iter()
+                .zip(basis.at.par_iter())
+                .with_min_len(16)
+                .map(|(&f, b)| self.at_frequency(f, b, speeds))
+                .collect::<Result<_>>()?
+        };
         let cases = self.loads.len() * speeds.len();
         let mut out = vec![Vec::with_capacity(bands.len()); cases];
         let mut k0 = 0;
@@ -190,38 +272,32 @@ impl NoiseField {
         Ok(out)
     }
 
-    /// Per frequency of `freqs` and per (load, speed): `[Σ_x w|u|², Σ_j|u_j|², Σ_i|u_s,i|²]`
-    /// per unit irregularity at wheel 1 (m³, m², m² per m² of irregularity); with a wheel
-    /// roughness, then per load the same sums of `Σ_j|t_j(x)|²`, the response to a unit
-    /// roughness at each wheel alone, summed in power over the wheels.
-    fn unit_responses(&self, freqs: &[f64], speeds: &[f64]) -> Result<Vec<Vec<[f64; 3]>>> {
+    /// [`NoiseField::basis`] at the frequencies `freqs`: one factorisation per frequency
+    /// (in lanes) and the solves from the four wheels to every planned point.
+    fn basis_chunk(&self, freqs: &[f64]) -> Result<Vec<BasisAt>> {
         let np = 4 + self.grid_w.len() + self.seats;
         let targets: Vec<usize> = (0..np).collect();
         let mut fact = FactoredLanes::empty(&self.plan);
         let mut out = Vec::with_capacity(freqs.len());
-        let mut failed: Option<Error> = None;
         let mut k = 0;
         fact.for_each_receptances(freqs, &[0, 1, 2, 3], &targets, |rows| {
-            if failed.is_none() {
-                match self.at_frequency(freqs[k], rows, speeds) {
-                    Ok(v) => out.push(v),
-                    Err(e) => failed = Some(e),
-                }
-            }
+            let omega = 2.0 * PI * freqs[k];
+            let ar: [[C64; 4]; 4] = std::array::from_fn(|i| std::array::from_fn(|j| rows[j][i]));
+            let seat_ratio = self.support.sleeper_transmissibility(omega);
+            let grams = self.grams(rows, seat_ratio);
+            out.push(BasisAt { ar, grams });
             k += 1;
         })?;
-        match failed {
-            Some(e) => Err(e),
-            None => Ok(out),
-        }
+        Ok(out)
     }
 
-    /// [`NoiseField::unit_responses`] at one frequency from `rows[j][t] = α(x_t, x_j)`.
-    fn at_frequency(&self, f: f64, rows: &[Vec<C64>], speeds: &[f64]) -> Result<Vec<[f64; 3]>> {
+    /// Per (load, speed), at frequency `f` from its basis `b`: `[Σ_x w|u|², Σ_j|u_j|²,
+    /// Σ_i|u_s,i|²]` per unit irregularity at wheel 1 (m³, m², m² per m² of irregularity);
+    /// with a wheel roughness, then per load the same sums of `Σ_j|t_j(x)|²`, the response
+    /// to a unit roughness at each wheel alone, summed in power over the wheels.
+    fn at_frequency(&self, f: f64, b: &BasisAt, speeds: &[f64]) -> Result<Vec<[f64; 3]>> {
         let omega = 2.0 * PI * f;
-        let ar: [[C64; 4]; 4] = std::array::from_fn(|i| std::array::from_fn(|j| rows[j][i]));
-        let seat_ratio = self.support.sleeper_transmissibility(omega);
-        let grams = self.grams(rows, seat_ratio);
+        let (ar, grams) = (&b.ar, &b.grams);
         let mut out = Vec::with_capacity(self.loads.len() * speeds.len());
         for load in &self.loads {
             let aw = load.wheelset_receptance(omega)?;
@@ -229,13 +305,12 @@ impl NoiseField {
                 let r: [C64; 4] = std::array::from_fn(|j| {
                     C64::from_polar(1.0, omega * (self.wheel_x[j] - self.wheel_x[0]) / v)
                 });
-                let fj =
-                    contact_forces(&ar, &aw, load.k_h, &r).ok_or_else(|| Error::Numerical {
-                        what: "wheel–rail coupled solve",
-                        frequency_hz: f,
-                        detail: format!("singular coupled matrix for load {}", load.name),
-                    })?;
-                out.push(Self::sums(&grams, &fj));
+                let fj = contact_forces(ar, &aw, load.k_h, &r).ok_or_else(|| Error::Numerical {
+                    what: "wheel–rail coupled solve",
+                    frequency_hz: f,
+                    detail: format!("singular coupled matrix for load {}", load.name),
+                })?;
+                out.push(Self::sums(grams, &fj));
             }
         }
         if self.wheel.is_some() {
@@ -246,12 +321,12 @@ impl NoiseField {
                     let mut r = [C64::new(0.0, 0.0); 4];
                     r[j] = C64::new(1.0, 0.0);
                     let fj =
-                        contact_forces(&ar, &aw, load.k_h, &r).ok_or_else(|| Error::Numerical {
+                        contact_forces(ar, &aw, load.k_h, &r).ok_or_else(|| Error::Numerical {
                             what: "wheel–rail coupled solve",
                             frequency_hz: f,
                             detail: format!("singular coupled matrix for load {}", load.name),
                         })?;
-                    for (a, s) in acc.iter_mut().zip(Self::sums(&grams, &fj)) {
+                    for (a, s) in acc.iter_mut().zip(Self::sums(grams, &fj)) {
                         *a += s;
                     }
                 }
@@ -317,6 +392,53 @@ impl NoiseField {
 
 /// A Hermitian 4×4 matrix of [`NoiseField::grams`].
 type Gram = [[C64; 4]; 4];
+
+/// The load- and speed-independent part of a [`NoiseField`] at one frequency.
+#[derive(Debug, Clone)]
+struct BasisAt {
+    /// `α(x_i, x_j)` among the four wheels, m/N.
+    ar: [[C64; 4]; 4],
+    /// The Gram matrices of the rail grid, the wheels and the rail seats.
+    grams: [Gram; 3],
+}
+
+/// The load- and speed-independent part of a [`NoiseField`] on a band grid
+/// ([`NoiseField::basis`]): per frequency the receptances among the wheels and the Gram
+/// matrices, about 1 KB per frequency. It serves every field of the same
+/// [`NoiseField::basis_key`] (the same track, wheels, rail grid and band grid), whatever its
+/// loads and speeds.
+#[derive(Debug, Clone)]
+pub struct NoiseBasis {
+    /// [`NoiseField::basis_key`] of the field and band grid it was computed for.
+    key: String,
+    /// Per frequency of the concatenated band grids.
+    at: Vec<BasisAt>,
+}
+
+impl NoiseBasis {
+    /// The [`NoiseField::basis_key`] it was computed for.
+    pub fn key(&self) -> &str {
+        &self.key
+    }
+
+    /// Frequencies it holds.
+    pub fn len(&self) -> usize {
+        self.at.len()
+    }
+
+    /// Whether it holds no frequency.
+    pub fn is_empty(&self) -> bool {
+        self.at.is_empty()
+    }
+}
+
+/// A band integral's frequency step must be finite and > 0 Hz.
+fn check_df(df_hz: f64) -> Result<()> {
+    if !(df_hz.is_finite() && df_hz > 0.0) {
+        return Err(InvalidInput::new("df_hz", "must be finite and > 0", df_hz).into());
+    }
+    Ok(())
+}
 
 /// The uniform grid of a band `(centre, lo, hi)` with step at most `df_hz`: `lo + i·d`,
 /// `d = (hi − lo)/n`, `n = ⌈(hi − lo)/df⌉` (at least 2), `i = 0..=n`.

@@ -32,7 +32,7 @@
 
 pub mod field;
 
-pub use field::{BandVelocities, NoiseField};
+pub use field::{BandVelocities, NoiseBasis, NoiseField};
 
 use serde::{Deserialize, Serialize};
 
