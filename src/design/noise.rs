@@ -11,14 +11,17 @@
 //! The A-weighted total is `10·lg Σ_k 10^{(L_W,k + A_k)/10}` over the bands, `A_k` the
 //! IEC 61672-1 weighting at the nominal centre ([`crate::numerics::acoustics`]).
 
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use crate::design::decay::{band_edges_hz, en15461, third_octave_bands, DB_PER_NEPER};
 use crate::design::decay::{band_index, BandDecay, En15461Options};
 use crate::error::{Error, InvalidInput, Result};
 use crate::numerics::acoustics::{a_weighting_db, db_sum};
 use crate::physics::model::{BeamTheory, LoadCase, Model};
 use crate::physics::noise::field::Band;
-use crate::physics::noise::BandVelocities;
 use crate::physics::noise::{rail_power_db, sleeper_power_db, NoiseField, NoiseSettings};
+use crate::physics::noise::{BandVelocities, NoiseBasis};
 use crate::physics::track::Track;
 
 /// The highest band edge an Euler rail is taken to, Hz (MODEL.md §10: not above 2.5 kHz).
@@ -176,17 +179,156 @@ pub fn noise_velocities_on(
     settings: &NoiseSettings,
     at: &NoiseAt<'_>,
 ) -> Result<(Vec<Vec<BandVelocities>>, usize)> {
+    noise_velocities_shared(model, settings, at, None)
+}
+
+/// [`noise_velocities_on`] with the basis of the field taken from `bases` where it holds
+/// the field's [`NoiseField::basis_key`] (the same bits: [`NoiseField::band_velocities`] is
+/// its basis then [`NoiseField::band_velocities_with`]), else computed here.
+pub fn noise_velocities_shared(
+    model: &Model,
+    settings: &NoiseSettings,
+    at: &NoiseAt<'_>,
+    bases: Option<&NoiseBases>,
+) -> Result<(Vec<Vec<BandVelocities>>, usize)> {
+    let field = noise_field(model, settings, at)?;
+    let vel = match bases {
+        Some(b) => b.velocities(model, &field, at)?,
+        None => field.band_velocities(model, at.bands, at.df_hz, at.speeds_m_per_s)?,
+    };
+    Ok((vel, field.grid_len()))
+}
+
+/// The field of one car position: its rail grid fine enough for the top band's upper edge
+/// at `settings.points_per_wavelength`, the loads `at.loads`.
+fn noise_field(model: &Model, settings: &NoiseSettings, at: &NoiseAt<'_>) -> Result<NoiseField> {
     let top = at.bands.last().map_or(0.0, |b| b.2);
-    let field = NoiseField::new(
+    NoiseField::new(
         model,
         at.track,
         at.vehicle_x,
         at.loads,
         top,
         settings.points_per_wavelength,
-    )?;
-    let vel = field.band_velocities(model, at.bands, at.df_hz, at.speeds_m_per_s)?;
-    Ok((vel, field.grid_len()))
+    )
+}
+
+/// One field whose basis a run may share ([`NoiseBases::shared`]): the field of a car
+/// position without its loads, and its band grid.
+#[derive(Debug, Clone)]
+pub struct BasisRequest {
+    field: NoiseField,
+    bands: Vec<Band>,
+    df_hz: f64,
+}
+
+impl BasisRequest {
+    /// The request of the car position `at` of `model` (its loads and speeds not read: a
+    /// basis depends on neither).
+    pub fn new(model: &Model, settings: &NoiseSettings, at: &NoiseAt<'_>) -> Result<Self> {
+        let at = NoiseAt { loads: &[], ..*at };
+        Ok(Self {
+            field: noise_field(model, settings, &at)?,
+            bands: at.bands.to_vec(),
+            df_hz: at.df_hz,
+        })
+    }
+
+    /// Its [`NoiseField::basis_key`].
+    pub fn key(&self) -> String {
+        self.field.basis_key(&self.bands, self.df_hz)
+    }
+}
+
+/// The bases ([`NoiseField::basis`]) that the fields of several noise cases share: the
+/// factorisations of a car position's field depend on the track, the wheels' positions and
+/// the band grid, not on the loads or speeds, so cases that differ only in those (line
+/// types of one track with other envelopes) solve the track once per frequency. Read-only
+/// once built (no lock); it lives as long as the run that built it (about 1 KB per
+/// frequency of each basis held).
+#[derive(Debug, Default)]
+pub struct NoiseBases {
+    bases: HashMap<String, NoiseBasis>,
+    /// Fields solved from a basis held.
+    shared: AtomicUsize,
+    /// Fields whose basis was not held, each computed on its own.
+    own: AtomicUsize,
+}
+
+impl NoiseBases {
+    /// The bases that two or more of `requests` share (by [`BasisRequest::key`]), each
+    /// computed once, in parallel, in the order of its first request; `stop` is asked before
+    /// each (a cancelled run stops there). A basis of one request is not held: its field
+    /// computes it when it is solved, so the store holds only what is shared.
+    pub fn shared(
+        requests: &[BasisRequest],
+        stop: &(dyn Fn() -> Result<()> + Sync),
+    ) -> Result<Self> {
+        use rayon::prelude::*;
+        let keys: Vec<String> = requests.iter().map(BasisRequest::key).collect();
+        let mut count: HashMap<&str, usize> = HashMap::new();
+        for k in &keys {
+            *count.entry(k).or_default() += 1;
+        }
+        let first = |i: usize| !keys[..i].contains(&keys[i]);
+        let todo: Vec<usize> = (0..keys.len())
+            .filter(|&i| count[keys[i].as_str()] >= 2 && first(i))
+            .collect();
+        let bases: Vec<(String, NoiseBasis)> = todo
+            .par_iter()
+            .map(|&i| {
+                stop()?;
+                let r = &requests[i];
+                Ok((keys[i].clone(), r.field.basis(&r.bands, r.df_hz)?))
+            })
+            .collect::<Result<_>>()?;
+        Ok(Self {
+            bases: bases.into_iter().collect(),
+            ..Self::default()
+        })
+    }
+
+    /// Bases held.
+    pub fn len(&self) -> usize {
+        self.bases.len()
+    }
+
+    /// Whether it holds no basis.
+    pub fn is_empty(&self) -> bool {
+        self.bases.is_empty()
+    }
+
+    /// Fields solved through the store so far (from a basis held or computing their own).
+    pub fn fields(&self) -> usize {
+        self.shared.load(Ordering::Relaxed) + self.own.load(Ordering::Relaxed)
+    }
+
+    /// Bases computed in all so far: the ones held, each once, and the one of each field
+    /// solved through the store without a basis held.
+    pub fn computed(&self) -> usize {
+        self.bases.len() + self.own.load(Ordering::Relaxed)
+    }
+
+    /// The band velocities of `field` at `at`: from the basis held under its key, else from
+    /// its own.
+    fn velocities(
+        &self,
+        model: &Model,
+        field: &NoiseField,
+        at: &NoiseAt<'_>,
+    ) -> Result<Vec<Vec<BandVelocities>>> {
+        let (bands, df, speeds) = (at.bands, at.df_hz, at.speeds_m_per_s);
+        match self.bases.get(&field.basis_key(bands, df)) {
+            Some(b) => {
+                self.shared.fetch_add(1, Ordering::Relaxed);
+                field.band_velocities_with(model, b, bands, df, speeds)
+            }
+            None => {
+                self.own.fetch_add(1, Ordering::Relaxed);
+                field.band_velocities(model, bands, df, speeds)
+            }
+        }
+    }
 }
 
 /// The spectrum of one case from its band velocities ([`compose`] per band with the

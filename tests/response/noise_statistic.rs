@@ -1,12 +1,15 @@
 //! The worst A-weighted sound power over the envelope (`worst_noise`, MODEL.md §10) against
 //! `noise_spectra` called by hand for every car, position, load and speed: each case's total
 //! the hand spectrum's, the worst the largest of them with its spectrum band for band, and
-//! the mean over positions the energy mean of the hand totals.
+//! the mean over positions the energy mean of the hand totals; and the bases of the fields
+//! (the load- and speed-independent part of their solves) shared between fields and
+//! envelopes without changing a bit.
 
 use sleeper_spacing::design::noise::{noise_bands, noise_spectra};
 use sleeper_spacing::design::objective::{worst_noise, Envelope, PositionStat};
 use sleeper_spacing::physics::fleet::preset;
 use sleeper_spacing::physics::model::Model;
+use sleeper_spacing::physics::noise::field::band_grid;
 use sleeper_spacing::physics::noise::NoiseSettings;
 
 /// Two cars, two positions across the bay, two loads and two speeds, three bands at 4 Hz:
@@ -284,4 +287,111 @@ fn bad_inputs_are_refused() {
         assert_eq!(err.lines().count(), 1, "{err}");
         assert!(err.contains(name), "{args:?}: {err}");
     }
+}
+
+/// A basis (`NoiseField::basis`) serves every field of its key whatever the field's loads
+/// and speeds: a field of two other loads solved from the basis of a one-load field gives
+/// its own band velocities bit for bit (the `Debug` text of every float is its shortest
+/// round-trip form, so equal text is equal bits), on a two-layer support with a wheel
+/// roughness (the sleepers' Gram and the wheel branch read the basis too); a field at
+/// another car position, or the same field on another band grid, has another key, and a
+/// basis of another key is refused.
+#[test]
+fn a_basis_serves_other_loads_bit_for_bit() {
+    use sleeper_spacing::physics::model::{LoadCase, SupportLayer};
+    use sleeper_spacing::physics::noise::NoiseField;
+    use sleeper_spacing::physics::track::Track;
+    let mut model = Model::default();
+    model.layout.sleepers = 40;
+    model.support.layer = Some(SupportLayer {
+        sleeper_mass_kg: 140.0,
+        stiffness_n_per_m: 1.0e8,
+        damping_n_s_per_m: 8.0e4,
+        pad_loss_factor: None,
+        loss_factor: None,
+    });
+    model.wheel_roughness = Some(crate::wheel_roughness::wheel());
+    let track = Track::from_model(&model);
+    let bands = noise_bands(&model, [1000.0, 1000.0], "band").expect("bands");
+    let (top, df, ppw) = (bands[0].2, 8.0, 4);
+    let x = model.vehicle_x();
+    let loads = |names: &[&str]| -> Vec<LoadCase> {
+        names
+            .iter()
+            .map(|n| model.load(n).expect("load").clone())
+            .collect()
+    };
+    let field = |x: f64, names: &[&str]| {
+        NoiseField::new(&model, &track, x, &loads(names), top, ppw).expect("field")
+    };
+    let (a, b) = (field(x, &["AW0"]), field(x, &["AW3", "AW1"]));
+    let speeds = [20.0, 22.5];
+    let basis = a.basis(&bands, df).expect("basis");
+    assert_eq!(basis.key(), b.basis_key(&bands, df));
+    assert_eq!(basis.len(), band_grid(bands[0], df).len());
+    let shared = b
+        .band_velocities_with(&model, &basis, &bands, df, &speeds)
+        .expect("shared");
+    let own = b.band_velocities(&model, &bands, df, &speeds).expect("own");
+    assert_eq!(own.len(), 4, "two loads × two speeds");
+    assert_eq!(format!("{shared:?}"), format!("{own:?}"));
+    assert!(own[0][0].sleeper_sum_m2_per_s2.is_some());
+    let c = field(x + 0.1, &["AW0"]);
+    assert_ne!(c.basis_key(&bands, df), basis.key());
+    assert_ne!(a.basis_key(&bands, 4.0), basis.key());
+    let e = c
+        .band_velocities_with(&model, &basis, &bands, df, &speeds)
+        .unwrap_err();
+    assert!(e.to_string().contains("another track"), "{e}");
+}
+
+/// Bases shared between two envelopes that differ only in their loads and speeds (as the
+/// line types of one study do): `worst_noise_shared` gives each envelope's `worst_noise` bit
+/// for bit (serde_json writes every float in its round-trip form) from one basis per car
+/// position, each computed once (2 held, 4 fields solved from them); a third envelope at
+/// three positions shares the position 0 and solves the two others on their own.
+#[test]
+fn shared_bases_give_worst_noise_bit_for_bit() {
+    use sleeper_spacing::design::noise::NoiseBases;
+    use sleeper_spacing::design::objective::{worst_noise_requests, worst_noise_shared};
+    let mut model = Model::default();
+    model.layout.sleepers = 91;
+    let e1 = Envelope {
+        speeds_kmh: vec![40.0],
+        loads: vec!["AW0".into()],
+        band_hz: [900.0, 1100.0],
+        df_hz: 4.0,
+        positions: 2,
+        ..Envelope::default()
+    };
+    let e2 = Envelope {
+        speeds_kmh: vec![60.0, 80.0],
+        loads: vec!["AW3".into(), "AW1".into()],
+        ..e1.clone()
+    };
+    let settings = NoiseSettings::default();
+    let bands = noise_bands(&model, e1.band_hz, "envelope.band_hz").expect("bands");
+    let mut requests = worst_noise_requests(&model, &settings, &e1, &bands).expect("requests");
+    requests.extend(worst_noise_requests(&model, &settings, &e2, &bands).expect("requests"));
+    assert_eq!(requests.len(), 4);
+    let bases = NoiseBases::shared(&requests, &|| Ok(())).expect("bases");
+    assert_eq!(bases.len(), 2);
+    for env in [&e1, &e2] {
+        let own = worst_noise(&model, &settings, env, &bands).expect("own");
+        let shared = worst_noise_shared(&model, &settings, env, &bands, &bases).expect("shared");
+        let json = |w| serde_json::to_string(w).expect("json");
+        assert_eq!(json(&shared), json(&own));
+    }
+    assert_eq!((bases.fields(), bases.computed()), (4, 2));
+    let e3 = Envelope {
+        positions: 3,
+        ..e1.clone()
+    };
+    let own = worst_noise(&model, &settings, &e3, &bands).expect("own");
+    let shared = worst_noise_shared(&model, &settings, &e3, &bands, &bases).expect("shared");
+    assert_eq!(
+        serde_json::to_string(&shared).expect("json"),
+        serde_json::to_string(&own).expect("json")
+    );
+    assert_eq!((bases.fields(), bases.computed()), (7, 4));
 }

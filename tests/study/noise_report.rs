@@ -1,7 +1,8 @@
 //! The report's noise section (`[noise]`, MODEL.md §10) end to end: its numbers are those of
 //! `sleeper noise` run by hand at the worst case it names, and that case is the loudest of the
 //! envelope; every `[noise]` key reaches it; it is absent without `[noise]`; a resumed study
-//! reuses its cases (shared between line types of one envelope); bad keys are refused by
+//! reuses its cases (shared between line types of one envelope), and line types of other
+//! envelopes on one track solve each car position's field once; bad keys are refused by
 //! `run` before anything is written.
 
 use crate::common::{read_results, run_study, scratch, sleeper, tree};
@@ -262,4 +263,100 @@ fn bad_noise_keys_refused_by_run() {
         assert!(err.contains(field), "{line}: {err}");
         assert!(!out.exists(), "{line}: nothing written");
     }
+}
+
+/// Two line types of one track whose envelopes differ only in their speeds and loads, with
+/// the same two counts in their top: each count's fields (two car positions) are solved once
+/// for both (`Progress::noise_solved`: 8 fields from 4 bases), and every case is the one
+/// `api::noise` computes alone at its worst speed and load, bit for bit. A resumed run solves
+/// none; with one line type's case removed, its two fields are solved from their own bases
+/// (the other line type's case is on disk) and the case file comes back byte for byte.
+#[test]
+fn line_types_share_the_bases_of_their_fields() {
+    use sleeper_spacing::api::{noise, parse_study, resolve, run_study, NoiseRequest, RunRequest};
+    use sleeper_spacing::study::batch::Progress;
+    use std::sync::Mutex;
+    /// The `noise_solved` calls of a run.
+    struct Heard(Mutex<Vec<(usize, usize)>>);
+    impl Progress for Heard {
+        fn case_done(&self, _study: usize) {}
+        fn noise_solved(&self, _study: usize, fields: usize, bases: usize) {
+            self.0.lock().unwrap().push((fields, bases));
+        }
+    }
+    let text = r#"
+name = "noise-share"
+[envelope]
+positions = 2
+certify = 0
+refine = false
+[search]
+sleepers = [90, 91]
+top = 2
+[[line_types]]
+name = "slow"
+description = "test line"
+[line_types.envelope]
+speeds_kmh = [40]
+loads = ["AW0"]
+[[line_types]]
+name = "fast"
+description = "test line, other speeds and loads"
+[line_types.envelope]
+speeds_kmh = [60, 80]
+loads = ["AW1", "AW3"]
+[figures]
+sleepers = [91]
+[noise]
+band_hz = [1000, 1000]
+points_per_wavelength = 4
+"#;
+    let base = scratch("noise_report", "share");
+    let out = base.join("out");
+    let run = || {
+        let heard = Heard(Mutex::new(Vec::new()));
+        let req = RunRequest {
+            studies: vec![resolve(text, "noise-share", "share").unwrap()],
+            out: out.clone(),
+            shard: None,
+            threads: None,
+        };
+        run_study(&req, &heard, &sleeper_spacing::study::report::render).unwrap();
+        heard.0.into_inner().unwrap()
+    };
+    assert_eq!(
+        run(),
+        [(8, 4)],
+        "2 line types × 2 counts × 2 positions, 4 bases"
+    );
+    let sd = out.join("noise-share");
+    let r = read_results(&sd);
+    let spec = parse_study(text, "share").unwrap();
+    for line in &r.lines {
+        let sec = line.noise.as_ref().expect("noise section");
+        assert_eq!(sec.cases.len(), 2);
+        for c in &sec.cases {
+            let alone = noise(&NoiseRequest {
+                study: spec.clone(),
+                sleepers: c.sleepers,
+                speed_kmh: c.speed_kmh,
+                load: c.load.clone(),
+                threads: None,
+            })
+            .unwrap();
+            let json = |s| serde_json::to_string(s).unwrap();
+            assert_eq!(
+                json(&c.spectrum),
+                json(&alone.spectrum),
+                "N = {}",
+                c.sleepers
+            );
+        }
+    }
+    let first = tree(&sd);
+    assert_eq!(run(), [(0, 0)], "a resumed run solves no field");
+    let p = sd.join("cases/fast/noise/000090.json");
+    std::fs::remove_file(&p).unwrap();
+    assert_eq!(run(), [(2, 2)], "the other line type's case is on disk");
+    assert_eq!(tree(&sd), first);
 }

@@ -42,7 +42,7 @@ pub use envelope::{
     SUGGESTED_CERTIFY, TRACK_END_CLEARANCE_M,
 };
 pub use evaluator::Evaluator;
-pub use noise::{worst_noise, NoiseCase, WorstNoise};
+pub use noise::{worst_noise, worst_noise_requests, worst_noise_shared, NoiseCase, WorstNoise};
 pub use positions::PositionLayout;
 pub use result::{DesignResult, Refinement, RobustStats, SampleSpread, Worst};
 pub use statistic::{PositionStat, SampleStat, Statistic};

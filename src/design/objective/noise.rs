@@ -28,7 +28,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::design::noise::NoiseSpectrum;
-use crate::design::noise::{compose_spectrum, design_decay, noise_velocities_on, NoiseAt};
+use crate::design::noise::{compose_spectrum, design_decay, noise_velocities_shared, NoiseAt};
+use crate::design::noise::{BasisRequest, NoiseBases};
 use crate::error::{Error, InvalidInput, Result};
 use crate::physics::model::{LoadCase, Model};
 use crate::physics::noise::field::Band;
@@ -102,6 +103,62 @@ pub fn worst_noise(
     env: &Envelope,
     bands: &[Band],
 ) -> Result<WorstNoise> {
+    worst_on(model, settings, env, bands, None)
+}
+
+/// [`worst_noise`] with the bases of its fields taken from `bases` where it holds them
+/// (built by [`NoiseBases::shared`] from the [`worst_noise_requests`] of several cases): the
+/// same result, bit for bit, without solving the track again for a field another case
+/// shares.
+pub fn worst_noise_shared(
+    model: &Model,
+    settings: &NoiseSettings,
+    env: &Envelope,
+    bands: &[Band],
+    bases: &NoiseBases,
+) -> Result<WorstNoise> {
+    worst_on(model, settings, env, bands, Some(bases))
+}
+
+/// The fields (without their loads) that [`worst_noise`] of the same arguments solves, car
+/// by car and position by position, as requests for [`NoiseBases::shared`]; the checks of
+/// the model, the envelope and the positions run first, as in [`worst_noise`].
+pub fn worst_noise_requests(
+    model: &Model,
+    settings: &NoiseSettings,
+    env: &Envelope,
+    bands: &[Band],
+) -> Result<Vec<BasisRequest>> {
+    model.validate()?;
+    env.validate(model, "envelope.")?;
+    let track = Track::from_model(model);
+    let layout = PositionLayout::for_model(model, env);
+    let mut out = Vec::new();
+    for (_, car) in env.cars(model, "envelope.")? {
+        for off in car_offsets(&car, &layout)? {
+            let at = NoiseAt {
+                track: &track,
+                vehicle_x: car.vehicle_x() + off,
+                loads: &[],
+                speeds_m_per_s: &[],
+                bands,
+                df_hz: env.df_hz,
+                decay: &[],
+            };
+            out.push(BasisRequest::new(&car, settings, &at)?);
+        }
+    }
+    Ok(out)
+}
+
+/// [`worst_noise`], its fields' bases from `bases` where given.
+fn worst_on(
+    model: &Model,
+    settings: &NoiseSettings,
+    env: &Envelope,
+    bands: &[Band],
+    bases: Option<&NoiseBases>,
+) -> Result<WorstNoise> {
     model.validate()?;
     env.validate(model, "envelope.")?;
     let track = Track::from_model(model);
@@ -121,6 +178,7 @@ pub fn worst_noise(
             bands,
             decay: &decay,
             vehicle: &name,
+            bases,
         })?;
         cases.extend(w.cases.iter().cloned());
         if best
@@ -162,6 +220,16 @@ pub(super) struct NoiseDesign<'a> {
     pub decay: &'a [crate::design::decay::BandDecay],
     /// The car's name in the cases ("" for the model's own car).
     pub vehicle: &'a str,
+    /// Bases shared with other cases ([`NoiseBases`]), if any.
+    pub bases: Option<&'a NoiseBases>,
+}
+
+/// The car offsets of `layout` for `car` (m from its nominal position), the layout checked
+/// against the car first.
+fn car_offsets(car: &Model, layout: &PositionLayout) -> Result<Vec<f64>> {
+    layout.validate("envelope.")?;
+    layout.check_geometry(car, "envelope.")?;
+    Ok(layout.offsets(car.layout.spacing()))
 }
 
 /// The worst case of one car over the positions, loads and speeds of the envelope.
@@ -176,9 +244,7 @@ pub(super) fn car_noise(d: &NoiseDesign<'_>) -> Result<WorstNoise> {
         )
         .into());
     }
-    d.layout.validate("envelope.")?;
-    d.layout.check_geometry(d.model, "envelope.")?;
-    let offsets = d.layout.offsets(d.model.layout.spacing());
+    let offsets = car_offsets(d.model, d.layout)?;
     let speeds: Vec<f64> = env.speeds_kmh.iter().map(|v| v / 3.6).collect();
     let ns = speeds.len();
     let mut per_position: Vec<Vec<Vec<BandVelocities>>> = Vec::with_capacity(offsets.len());
@@ -193,7 +259,7 @@ pub(super) fn car_noise(d: &NoiseDesign<'_>) -> Result<WorstNoise> {
             df_hz: env.df_hz,
             decay: d.decay,
         };
-        let (v, g) = noise_velocities_on(d.model, d.settings, &at)?;
+        let (v, g) = noise_velocities_shared(d.model, d.settings, &at, d.bases)?;
         per_position.push(v);
         grid_points = g;
     }
@@ -317,6 +383,7 @@ impl Evaluator {
             bands: &noise.1,
             decay: &decay,
             vehicle: "",
+            bases: None,
         })?;
         let (nl, ns) = (self.loads.len(), self.env.speeds_kmh.len());
         let worst_of = |cases: &[NoiseCase]| -> Result<Worst> {

@@ -83,7 +83,8 @@ fn run_checks(
         progress,
         study_index,
     )?;
-    let (noise, pattern_noise) = super::noise::noise_checks(store, results, &patterns, progress)?;
+    let (noise, pattern_noise) =
+        super::noise::noise_checks(store, results, &patterns, progress, study_index)?;
     Ok(Checks {
         time_domain,
         patterns,

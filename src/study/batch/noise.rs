@@ -11,11 +11,12 @@
 
 use rayon::prelude::*;
 
-use crate::design::noise::noise_bands;
-use crate::design::objective::{worst_noise, Envelope};
+use crate::design::noise::{noise_bands, BasisRequest, NoiseBases};
+use crate::design::objective::{worst_noise_requests, worst_noise_shared, Envelope};
 use crate::design::pattern::PatternCase;
 use crate::error::{Error, Result};
 use crate::physics::model::Model;
+use crate::physics::noise::field::Band;
 use crate::physics::noise::NoiseSettings;
 use crate::study::analysis;
 use crate::study::results::{NoiseCase, NoiseCaseFile, StudyResults};
@@ -54,6 +55,7 @@ pub(super) fn noise_checks(
     results: &StudyResults,
     patterns: &[(usize, PatternCase)],
     progress: &dyn Progress,
+    study_index: usize,
 ) -> Result<NoiseChecks> {
     let s = store.study;
     let Some(settings) = &s.noise else {
@@ -116,7 +118,7 @@ pub(super) fn noise_checks(
             kind,
         });
     }
-    let done = run_jobs(store, settings, &jobs, progress)?;
+    let done = run_jobs(store, settings, &jobs, progress, study_index)?;
     let cases = jobs[..top]
         .iter()
         .zip(&done)
@@ -135,11 +137,20 @@ pub(super) fn noise_checks(
 
 /// The case of every job, in order: found in the store (under any job of the same
 /// fingerprint), else computed once per fingerprint and saved to every job's file.
+///
+/// Two phases: the fields of the cases to compute are listed
+/// ([`worst_noise_requests`]) and the bases two or more of them share computed once each
+/// ([`NoiseBases::shared`], in parallel); then every case is composed (in parallel), each
+/// field from its shared basis or from its own. No lock is held around a computation, so a
+/// rayon worker never waits inside one. The store is dropped with the section;
+/// `progress` hears how many fields were solved from how many bases
+/// ([`Progress::noise_solved`]).
 fn run_jobs(
     store: &Store,
     settings: &NoiseSettings,
     jobs: &[Job],
     progress: &dyn Progress,
+    study_index: usize,
 ) -> Result<Vec<NoiseCase>> {
     let s = store.study;
     let first = |i: usize| {
@@ -148,25 +159,47 @@ fn run_jobs(
             .any(|o| o.fingerprint == jobs[i].fingerprint)
     };
     let unique: Vec<usize> = (0..jobs.len()).filter(|&i| first(i)).collect();
+    let same = |j: &Job| -> Vec<&Job> {
+        jobs.iter()
+            .filter(|o| o.fingerprint == j.fingerprint)
+            .collect()
+    };
+    let found: Vec<Option<NoiseCase>> = unique
+        .par_iter()
+        .map(|&i| {
+            same(&jobs[i])
+                .iter()
+                .find_map(|o| store.load::<NoiseCaseFile>(o.line, o.kind))
+                .map(|f| f.case)
+        })
+        .collect();
+    // a case whose fields cannot be listed shares none: it refuses below with
+    // worst_noise's own error
+    let requests: Vec<BasisRequest> = unique
+        .iter()
+        .zip(&found)
+        .filter(|(_, f)| f.is_none())
+        .flat_map(|(&i, _)| {
+            let j = &jobs[i];
+            case_inputs(&j.model, settings, &j.env)
+                .and_then(|(bands, env)| worst_noise_requests(&j.model, settings, &env, &bands))
+                .unwrap_or_default()
+        })
+        .collect();
+    let bases = NoiseBases::shared(&requests, &|| stop_if_cancelled(progress))?;
     let done: Vec<(String, NoiseCase)> = unique
         .par_iter()
-        .map(|&i| -> Result<(String, NoiseCase)> {
+        .zip(found)
+        .map(|(&i, found)| -> Result<(String, NoiseCase)> {
             let j = &jobs[i];
-            let same: Vec<&Job> = jobs
-                .iter()
-                .filter(|o| o.fingerprint == j.fingerprint)
-                .collect();
-            let found = same
-                .iter()
-                .find_map(|o| store.load::<NoiseCaseFile>(o.line, o.kind));
             let case = match found {
-                Some(f) => f.case,
+                Some(c) => c,
                 None => {
                     stop_if_cancelled(progress)?;
-                    worst_case(&j.model, settings, &j.env)?
+                    worst_case(&j.model, settings, &j.env, &bases)?
                 }
             };
-            for o in same {
+            for o in same(j) {
                 let file = NoiseCaseFile {
                     fingerprint: o.fingerprint.clone(),
                     line_type: s.line_types[o.line].name.clone(),
@@ -177,6 +210,7 @@ fn run_jobs(
             Ok((j.fingerprint.clone(), case))
         })
         .collect::<Result<_>>()?;
+    progress.noise_solved(study_index, bases.fields(), bases.computed());
     jobs.iter()
         .map(|j| {
             done.iter()
@@ -190,15 +224,32 @@ fn run_jobs(
         .collect()
 }
 
-/// The worst A-weighted case of `model` over the envelope (every speed × load × car position
-/// × fleet car, [`worst_noise`]); the envelope's load weights are left out (they weight the
-/// objective's mean over loads; the section reports the worst load).
-fn worst_case(model: &Model, settings: &NoiseSettings, env: &Envelope) -> Result<NoiseCase> {
+/// The bands of a case (`[noise] band_hz`, else the envelope's band) and its envelope
+/// without load weights (they weight the objective's mean over loads; the section reports
+/// the worst load).
+fn case_inputs(
+    model: &Model,
+    settings: &NoiseSettings,
+    env: &Envelope,
+) -> Result<(Vec<Band>, Envelope)> {
     let band = settings.band_hz.unwrap_or(env.band_hz);
     let bands = noise_bands(model, band, "noise.band_hz")?;
     let mut env = env.clone();
     env.load_weights.clear();
-    let w = worst_noise(model, settings, &env, &bands)?;
+    Ok((bands, env))
+}
+
+/// The worst A-weighted case of `model` over the envelope (every speed × load × car position
+/// × fleet car, [`worst_noise`], the bases of `bases` shared); the envelope's load weights
+/// are left out ([`case_inputs`]).
+fn worst_case(
+    model: &Model,
+    settings: &NoiseSettings,
+    env: &Envelope,
+    bases: &NoiseBases,
+) -> Result<NoiseCase> {
+    let (bands, env) = case_inputs(model, settings, env)?;
+    let w = worst_noise_shared(model, settings, &env, &bands, bases)?;
     Ok(NoiseCase {
         sleepers: model.layout.sleepers,
         speed_kmh: w.speed_kmh,
