@@ -18,12 +18,19 @@
 //! - **Load weights** are refused (`envelope.load_weights`): a weighted mean of the loads'
 //!   worst levels is not derived for the noise objective.
 //! - **Reuse.** One track per design serves every car and position; per car and position one
-//!   [`crate::physics::noise::NoiseField`] (one factorisation of the track per frequency of
-//!   the band grids) serves every load and speed; the EN 15461 decay rates of the
-//!   decay-rate estimate ([`design_decay`]) are computed once per design. The field's plan
-//!   holds one car position's wheels, so each position costs its own factorisations (a
-//!   plan of every position's wheels would share them; the field has no such entry point
-//!   yet). The cost per design is measured in [`worst_noise`]'s documentation.
+//!   [`crate::physics::noise::NoiseField`] serves every load and speed: its basis
+//!   ([`crate::physics::noise::NoiseField::basis`]: per frequency of the band grids one
+//!   factorisation of the track, four solves, the wheels' 4×4 receptance and the Gram
+//!   matrices) depends on neither, and per load and speed only a 4×4 coupled solve and three
+//!   4×4 quadratic forms follow. The EN 15461 decay rates of the decay-rate estimate
+//!   ([`design_decay`]) are computed once per design. Across cases, [`worst_noise_shared`]
+//!   takes the bases from a [`NoiseBases`] store built from the [`worst_noise_requests`] of
+//!   several cases: the report's noise section shares them between the line types whose
+//!   envelopes differ only in their loads and speeds (the default study: 36 fields, 3 line
+//!   types × 3 counts × 4 positions, from 12 bases), with the same bits. The field's plan
+//!   holds one car position's wheels, so each position costs its own factorisations (a plan
+//!   of every position's wheels would share them; the field has no such entry point yet).
+//!   The cost per design is measured in [`worst_noise`]'s documentation.
 
 use serde::{Deserialize, Serialize};
 
@@ -96,7 +103,12 @@ pub struct WorstNoise {
 /// wavelength: one position and car 0.24 s; 4 positions 0.75–0.92 s;
 /// 4 positions × 2 cars 1.53–1.71 s, so ≈ 0.2 s per (car, position), the EN 15461 decay
 /// (≈ 5 ms) once. A further load or speed adds, per frequency, a 4×4 coupled solve and three
-/// 4×4 quadratic forms ([`crate::physics::noise::field`]) to the same factorisations.
+/// 4×4 quadratic forms ([`crate::physics::noise::field`]) to the same factorisations. The
+/// basis is most of a field's cost: in a one-thread profile of the 4-position command
+/// (`--study studies/line-types.toml`) the factorisation 58 % of the samples (its segments
+/// half of that), the four solves 19 %, the Gram matrices 8 %; a case whose bases are shared
+/// ([`worst_noise_shared`]) skips them, so the default study's noise section solves the
+/// track 12 times per frequency instead of 36.
 pub fn worst_noise(
     model: &Model,
     settings: &NoiseSettings,
