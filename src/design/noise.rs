@@ -179,42 +179,92 @@ pub fn noise_velocities_on(
     settings: &NoiseSettings,
     at: &NoiseAt<'_>,
 ) -> Result<(Vec<Vec<BandVelocities>>, usize)> {
-    noise_velocities_shared(model, settings, at, None)
+    let field = noise_field(model, settings, at, &[at.vehicle_x])?;
+    let vel = field.band_velocities(model, at.bands, at.df_hz, at.speeds_m_per_s)?;
+    Ok((vel, field.grid_len()))
 }
 
-/// [`noise_velocities_on`] with the basis of the field taken from `bases` where it holds
-/// the field's [`NoiseField::basis_key`] (the same bits: [`NoiseField::band_velocities`] is
-/// its basis then [`NoiseField::band_velocities_with`]), else computed here.
-pub fn noise_velocities_shared(
+/// The band velocities of the car centred at each of `vehicle_xs` m on the track, loads,
+/// speeds and bands of `at` (its own `vehicle_x` is not read): one field of every
+/// position's wheels ([`NoiseField::new_positions`], one factorisation per frequency for
+/// them all), `out[position][load·speeds + speed][band]`, and the grid points along the
+/// rail. The field's basis is taken from `bases` where it holds the field's
+/// [`NoiseField::basis_key`] (the same bits: [`NoiseField::band_velocities`] is its basis
+/// then [`NoiseField::band_velocities_with`]), else computed here.
+pub fn noise_velocities_positions(
     model: &Model,
     settings: &NoiseSettings,
     at: &NoiseAt<'_>,
+    vehicle_xs: &[f64],
     bases: Option<&NoiseBases>,
-) -> Result<(Vec<Vec<BandVelocities>>, usize)> {
-    let field = noise_field(model, settings, at)?;
+) -> Result<(Vec<Vec<Vec<BandVelocities>>>, usize)> {
+    let field = noise_field(model, settings, at, vehicle_xs)?;
     let vel = match bases {
         Some(b) => b.velocities(model, &field, at)?,
         None => field.band_velocities(model, at.bands, at.df_hz, at.speeds_m_per_s)?,
     };
-    Ok((vel, field.grid_len()))
+    let cases = at.loads.len() * at.speeds_m_per_s.len();
+    let mut per_position = Vec::with_capacity(vehicle_xs.len());
+    let mut vel = vel.into_iter();
+    for _ in vehicle_xs {
+        per_position.push(vel.by_ref().take(cases).collect());
+    }
+    Ok((per_position, field.grid_len()))
 }
 
-/// The field of one car position: its rail grid fine enough for the top band's upper edge
-/// at `settings.points_per_wavelength`, the loads `at.loads`.
-fn noise_field(model: &Model, settings: &NoiseSettings, at: &NoiseAt<'_>) -> Result<NoiseField> {
+/// [`noise_spectra`] with the car centred at each of `vehicle_xs` m, from one field of
+/// every position's wheels ([`noise_velocities_positions`]): `out[position][speed]`.
+pub fn noise_spectra_positions(
+    model: &Model,
+    settings: &NoiseSettings,
+    vehicle_xs: &[f64],
+    load: &LoadCase,
+    speeds_m_per_s: &[f64],
+    bands: &[Band],
+    df_hz: f64,
+) -> Result<Vec<Vec<NoiseSpectrum>>> {
+    let track = Track::from_model(model);
+    let decay = design_decay(model)?;
+    let at = NoiseAt {
+        track: &track,
+        vehicle_x: vehicle_xs.first().copied().unwrap_or(f64::NAN),
+        loads: std::slice::from_ref(load),
+        speeds_m_per_s,
+        bands,
+        df_hz,
+        decay: &decay,
+    };
+    let (vel, grid_points) = noise_velocities_positions(model, settings, &at, vehicle_xs, None)?;
+    vel.iter()
+        .map(|p| {
+            p.iter()
+                .map(|v| compose_spectrum(settings, v, &decay, grid_points))
+                .collect()
+        })
+        .collect()
+}
+
+/// The field of the car positions `vehicle_xs` on `at`'s track: its rail grid fine enough
+/// for the top band's upper edge at `settings.points_per_wavelength`, the loads `at.loads`.
+fn noise_field(
+    model: &Model,
+    settings: &NoiseSettings,
+    at: &NoiseAt<'_>,
+    vehicle_xs: &[f64],
+) -> Result<NoiseField> {
     let top = at.bands.last().map_or(0.0, |b| b.2);
-    NoiseField::new(
+    NoiseField::new_positions(
         model,
         at.track,
-        at.vehicle_x,
+        vehicle_xs,
         at.loads,
         top,
         settings.points_per_wavelength,
     )
 }
 
-/// One field whose basis a run may share ([`NoiseBases::shared`]): the field of a car
-/// position without its loads, and its band grid.
+/// One field whose basis a run may share ([`NoiseBases::shared`]): the field of a car's
+/// positions without its loads, and its band grid.
 #[derive(Debug, Clone)]
 pub struct BasisRequest {
     field: NoiseField,
@@ -223,12 +273,17 @@ pub struct BasisRequest {
 }
 
 impl BasisRequest {
-    /// The request of the car position `at` of `model` (its loads and speeds not read: a
-    /// basis depends on neither).
-    pub fn new(model: &Model, settings: &NoiseSettings, at: &NoiseAt<'_>) -> Result<Self> {
+    /// The request of the field of [`noise_velocities_positions`] for `at` and
+    /// `vehicle_xs` (the loads and speeds not read: a basis depends on neither).
+    pub fn new(
+        model: &Model,
+        settings: &NoiseSettings,
+        at: &NoiseAt<'_>,
+        vehicle_xs: &[f64],
+    ) -> Result<Self> {
         let at = NoiseAt { loads: &[], ..*at };
         Ok(Self {
-            field: noise_field(model, settings, &at)?,
+            field: noise_field(model, settings, &at, vehicle_xs)?,
             bands: at.bands.to_vec(),
             df_hz: at.df_hz,
         })
@@ -241,11 +296,11 @@ impl BasisRequest {
 }
 
 /// The bases ([`NoiseField::basis`]) that the fields of several noise cases share: the
-/// factorisations of a car position's field depend on the track, the wheels' positions and
-/// the band grid, not on the loads or speeds, so cases that differ only in those (line
-/// types of one track with other envelopes) solve the track once per frequency. Read-only
-/// once built (no lock); it lives as long as the run that built it (about 1 KB per
-/// frequency of each basis held).
+/// factorisations of a car's field (every car position in one plan) depend on the track,
+/// the wheels' positions and the band grid, not on the loads or speeds, so cases that differ
+/// only in those (line types of one track with other envelopes) solve the track once per
+/// frequency. Read-only once built (no lock); it lives as long as the run that built it
+/// (about 1 KB per car position and frequency of each basis held).
 #[derive(Debug, Default)]
 pub struct NoiseBases {
     bases: HashMap<String, NoiseBasis>,

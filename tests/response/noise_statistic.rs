@@ -5,7 +5,8 @@
 //! (the load- and speed-independent part of their solves) shared between fields and
 //! envelopes without changing a bit.
 
-use sleeper_spacing::design::noise::{noise_bands, noise_spectra};
+use sleeper_spacing::design::noise::NoiseSpectrum;
+use sleeper_spacing::design::noise::{noise_bands, noise_spectra, noise_spectra_positions};
 use sleeper_spacing::design::objective::{worst_noise, Envelope, PositionStat};
 use sleeper_spacing::physics::fleet::preset;
 use sleeper_spacing::physics::model::Model;
@@ -26,40 +27,104 @@ fn envelope() -> Envelope {
     }
 }
 
-/// The hand computation: per car, position, load and speed, `noise_spectra` on the model
-/// with that car at the position's car centre, in `worst_noise`'s case order.
+/// The hand computation: per car, position, load and speed, the spectra of one load on the
+/// model with that car at the positions' car centres, in `worst_noise`'s case order. The
+/// positions are solved together (`noise_spectra_positions`: one plan of every position's
+/// wheels, the plan `worst_noise` solves, so its bits); that they are each position's own
+/// `noise_spectra` to round-off is `one_plan_of_every_position_agrees_with_each`.
 fn by_hand(model: &Model, env: &Envelope) -> Vec<(String, f64, String, f64, Vec<f64>, f64)> {
     let settings = NoiseSettings::default();
     let bands = noise_bands(model, env.band_hz, "envelope.band_hz").expect("bands");
     let a = model.layout.spacing();
+    let offsets: Vec<f64> = (0..env.positions)
+        .map(|p| a * p as f64 / env.positions as f64)
+        .collect();
     let mut out = Vec::new();
     for car in &env.vehicles {
         let c = preset(car).expect("preset");
         let mut m = model.clone();
         m.vehicle = c.vehicle.clone();
-        for p in 0..env.positions {
-            let off = a * p as f64 / env.positions as f64;
-            for load in &env.loads {
+        let xs: Vec<f64> = offsets.iter().map(|off| m.vehicle_x() + off).collect();
+        let speeds: Vec<f64> = env.speeds_kmh.iter().map(|v| v / 3.6).collect();
+        let per_load: Vec<Vec<Vec<NoiseSpectrum>>> = env
+            .loads
+            .iter()
+            .map(|load| {
                 let l = c.loads.iter().find(|l| &l.name == load).expect("load");
-                let speeds: Vec<f64> = env.speeds_kmh.iter().map(|v| v / 3.6).collect();
-                let s = noise_spectra(
-                    &m,
-                    &settings,
-                    m.vehicle_x() + off,
-                    l,
-                    &speeds,
-                    &bands,
-                    env.df_hz,
-                )
-                .expect("noise_spectra");
-                for (v, sp) in env.speeds_kmh.iter().zip(s) {
+                noise_spectra_positions(&m, &settings, &xs, l, &speeds, &bands, env.df_hz)
+                    .expect("noise_spectra_positions")
+            })
+            .collect();
+        for (p, off) in offsets.iter().enumerate() {
+            for (load, s) in env.loads.iter().zip(&per_load) {
+                for (v, sp) in env.speeds_kmh.iter().zip(&s[p]) {
                     let rows = sp.bands.iter().map(|b| b.total_lw_db).collect();
-                    out.push((car.clone(), off, load.clone(), *v, rows, sp.total_lwa_db));
+                    out.push((car.clone(), *off, load.clone(), *v, rows, sp.total_lwa_db));
                 }
             }
         }
     }
     out
+}
+
+/// One field of every car position's wheels (`noise_spectra_positions`, what `worst_noise`
+/// solves: one factorisation per frequency for all positions) against each position's own
+/// field (`noise_spectra`): the same model on another plan's nodes (the other positions'
+/// wheels split the rail's segments), so equal to round-off: every band's velocities to
+/// 1e-9 relative (measured at most 1e-11 on the default study's noise tables) and the
+/// levels to 1e-8 dB, on a two-layer support with a wheel roughness and 3 positions.
+#[test]
+fn one_plan_of_every_position_agrees_with_each() {
+    use sleeper_spacing::physics::model::SupportLayer;
+    let mut model = Model::default();
+    model.layout.sleepers = 60;
+    model.support.layer = Some(SupportLayer {
+        sleeper_mass_kg: 140.0,
+        stiffness_n_per_m: 1.0e8,
+        damping_n_s_per_m: 8.0e4,
+        pad_loss_factor: None,
+        loss_factor: None,
+    });
+    model.wheel_roughness = Some(crate::wheel_roughness::wheel());
+    let settings = NoiseSettings::default();
+    let bands = noise_bands(&model, [800.0, 1000.0], "band").expect("bands");
+    let a = model.layout.spacing();
+    let xs: Vec<f64> = (0..3)
+        .map(|p| model.vehicle_x() + a * p as f64 / 3.0)
+        .collect();
+    let load = model.load("AW3").expect("load").clone();
+    let speeds = [10.0, 22.0];
+    let df = 8.0;
+    let all = noise_spectra_positions(&model, &settings, &xs, &load, &speeds, &bands, df)
+        .expect("positions");
+    assert_eq!(all.len(), 3);
+    let rel = |x: f64, y: f64| ((x - y) / y).abs();
+    for (p, &x) in xs.iter().enumerate() {
+        let own = noise_spectra(&model, &settings, x, &load, &speeds, &bands, df).expect("own");
+        assert_eq!(all[p].len(), own.len());
+        for (s, o) in all[p].iter().zip(&own) {
+            assert!((s.total_lwa_db - o.total_lwa_db).abs() < 1e-8);
+            for (b, c) in s.bands.iter().zip(&o.bands) {
+                let v = rel(
+                    b.rail_velocity_integral_m3_per_s2,
+                    c.rail_velocity_integral_m3_per_s2,
+                );
+                let w = rel(b.rail_velocity_m2_per_s2, c.rail_velocity_m2_per_s2);
+                assert!(
+                    v < 1e-9 && w < 1e-9,
+                    "position {p}, {} Hz: {v:e} {w:e}",
+                    b.band_hz
+                );
+                let (sl, so) = (
+                    b.sleeper_lw_db.expect("sleeper"),
+                    c.sleeper_lw_db.expect("x"),
+                );
+                assert!((sl - so).abs() < 1e-8, "{sl} {so}");
+            }
+        }
+    }
+    // the positions differ (the test is not one position three times)
+    assert!((all[0][0].total_lwa_db - all[1][0].total_lwa_db).abs() > 1e-6);
 }
 
 /// Every case's total is the hand spectrum's (the same solves, bit for bit: one field per
@@ -347,9 +412,9 @@ fn a_basis_serves_other_loads_bit_for_bit() {
 
 /// Bases shared between two envelopes that differ only in their loads and speeds (as the
 /// line types of one study do): `worst_noise_shared` gives each envelope's `worst_noise` bit
-/// for bit (serde_json writes every float in its round-trip form) from one basis per car
-/// position, each computed once (2 held, 4 fields solved from them); a third envelope at
-/// three positions shares the position 0 and solves the two others on their own.
+/// for bit (serde_json writes every float in its round-trip form) from the one basis of the
+/// car's two positions, computed once (1 held, 2 fields solved from it); a third envelope
+/// at three positions has another field (another plan), solved on its own.
 #[test]
 fn shared_bases_give_worst_noise_bit_for_bit() {
     use sleeper_spacing::design::noise::NoiseBases;
@@ -373,16 +438,16 @@ fn shared_bases_give_worst_noise_bit_for_bit() {
     let bands = noise_bands(&model, e1.band_hz, "envelope.band_hz").expect("bands");
     let mut requests = worst_noise_requests(&model, &settings, &e1, &bands).expect("requests");
     requests.extend(worst_noise_requests(&model, &settings, &e2, &bands).expect("requests"));
-    assert_eq!(requests.len(), 4);
+    assert_eq!(requests.len(), 2, "one field per envelope and car");
     let bases = NoiseBases::shared(&requests, &|| Ok(())).expect("bases");
-    assert_eq!(bases.len(), 2);
+    assert_eq!(bases.len(), 1);
     for env in [&e1, &e2] {
         let own = worst_noise(&model, &settings, env, &bands).expect("own");
         let shared = worst_noise_shared(&model, &settings, env, &bands, &bases).expect("shared");
         let json = |w| serde_json::to_string(w).expect("json");
         assert_eq!(json(&shared), json(&own));
     }
-    assert_eq!((bases.fields(), bases.computed()), (4, 2));
+    assert_eq!((bases.fields(), bases.computed()), (2, 1));
     let e3 = Envelope {
         positions: 3,
         ..e1.clone()
@@ -393,5 +458,5 @@ fn shared_bases_give_worst_noise_bit_for_bit() {
         serde_json::to_string(&shared).expect("json"),
         serde_json::to_string(&own).expect("json")
     );
-    assert_eq!((bases.fields(), bases.computed()), (7, 4));
+    assert_eq!((bases.fields(), bases.computed()), (3, 2));
 }

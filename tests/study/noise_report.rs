@@ -266,11 +266,12 @@ fn bad_noise_keys_refused_by_run() {
 }
 
 /// Two line types of one track whose envelopes differ only in their speeds and loads, with
-/// the same two counts in their top: each count's fields (two car positions) are solved once
-/// for both (`Progress::noise_solved`: 8 fields from 4 bases), and every case is the one
-/// `api::noise` computes alone at its worst speed and load, bit for bit. A resumed run solves
-/// none; with one line type's case removed, its two fields are solved from their own bases
-/// (the other line type's case is on disk) and the case file comes back byte for byte.
+/// the same two counts in their top: each count's field (one plan of its two car positions)
+/// is solved once for both (`Progress::noise_solved`: 4 fields from 2 bases), and every case
+/// is the one `api::noise` computes alone at its worst speed and load, bit for bit. A
+/// resumed run solves none; with one line type's case removed, its field is solved from its
+/// own basis (the other line type's case is on disk) and the case file comes back byte for
+/// byte.
 #[test]
 fn line_types_share_the_bases_of_their_fields() {
     use sleeper_spacing::api::{noise, parse_study, resolve, run_study, NoiseRequest, RunRequest};
@@ -324,11 +325,7 @@ points_per_wavelength = 4
         run_study(&req, &heard, &sleeper_spacing::study::report::render).unwrap();
         heard.0.into_inner().unwrap()
     };
-    assert_eq!(
-        run(),
-        [(8, 4)],
-        "2 line types × 2 counts × 2 positions, 4 bases"
-    );
+    assert_eq!(run(), [(4, 2)], "2 line types × 2 counts, 2 bases");
     let sd = out.join("noise-share");
     let r = read_results(&sd);
     let spec = parse_study(text, "share").unwrap();
@@ -357,6 +354,6 @@ points_per_wavelength = 4
     assert_eq!(run(), [(0, 0)], "a resumed run solves no field");
     let p = sd.join("cases/fast/noise/000090.json");
     std::fs::remove_file(&p).unwrap();
-    assert_eq!(run(), [(2, 2)], "the other line type's case is on disk");
+    assert_eq!(run(), [(1, 1)], "the other line type's case is on disk");
     assert_eq!(tree(&sd), first);
 }

@@ -17,25 +17,28 @@
 //!   in the velocities it is formed from); its position is `None`.
 //! - **Load weights** are refused (`envelope.load_weights`): a weighted mean of the loads'
 //!   worst levels is not derived for the noise objective.
-//! - **Reuse.** One track per design serves every car and position; per car and position one
-//!   [`crate::physics::noise::NoiseField`] serves every load and speed: its basis
-//!   ([`crate::physics::noise::NoiseField::basis`]: per frequency of the band grids one
-//!   factorisation of the track, four solves, the wheels' 4×4 receptance and the Gram
-//!   matrices) depends on neither, and per load and speed only a 4×4 coupled solve and three
-//!   4×4 quadratic forms follow. The EN 15461 decay rates of the decay-rate estimate
-//!   ([`design_decay`]) are computed once per design. Across cases, [`worst_noise_shared`]
-//!   takes the bases from a [`NoiseBases`] store built from the [`worst_noise_requests`] of
-//!   several cases: the report's noise section shares them between the line types whose
-//!   envelopes differ only in their loads and speeds (the default study: 36 fields, 3 line
-//!   types × 3 counts × 4 positions, from 12 bases), with the same bits. The field's plan
-//!   holds one car position's wheels, so each position costs its own factorisations (a plan
-//!   of every position's wheels would share them; the field has no such entry point yet).
-//!   The cost per design is measured in [`worst_noise`]'s documentation.
+//! - **Reuse.** One track per design serves every car and position; per car one
+//!   [`crate::physics::noise::NoiseField`] of every car position's wheels
+//!   ([`crate::physics::noise::NoiseField::new_positions`]) serves every position, load and
+//!   speed: its basis ([`crate::physics::noise::NoiseField::basis`]: per frequency of the
+//!   band grids one factorisation of the track for all positions, four solves per position,
+//!   each position's 4×4 wheel receptance and Gram matrices) depends on neither load nor
+//!   speed, and per load and speed only a 4×4 coupled solve and three 4×4 quadratic forms
+//!   follow. That plan is not a single position's own (the other wheels split the rail's
+//!   segments), so a position's levels agree with [`crate::design::noise::noise_spectra`]'s
+//!   at round-off (at most 1e-11 relative measured on the band velocities), not bit for bit.
+//!   The EN 15461 decay rates of the decay-rate estimate ([`design_decay`]) are computed once
+//!   per design. Across cases, [`worst_noise_shared`] takes the bases from a [`NoiseBases`]
+//!   store built from the [`worst_noise_requests`] of several cases: the report's noise
+//!   section shares them between the line types whose envelopes differ only in their loads
+//!   and speeds (the default study: 9 fields, 3 line types × 3 counts, from 3 bases, each of
+//!   4 positions), with the same bits. The cost per design is measured in [`worst_noise`]'s
+//!   documentation.
 
 use serde::{Deserialize, Serialize};
 
 use crate::design::noise::NoiseSpectrum;
-use crate::design::noise::{compose_spectrum, design_decay, noise_velocities_shared, NoiseAt};
+use crate::design::noise::{compose_spectrum, design_decay, noise_velocities_positions, NoiseAt};
 use crate::design::noise::{BasisRequest, NoiseBases};
 use crate::error::{Error, InvalidInput, Result};
 use crate::physics::model::{LoadCase, Model};
@@ -105,10 +108,14 @@ pub struct WorstNoise {
 /// (≈ 5 ms) once. A further load or speed adds, per frequency, a 4×4 coupled solve and three
 /// 4×4 quadratic forms ([`crate::physics::noise::field`]) to the same factorisations. The
 /// basis is most of a field's cost: in a one-thread profile of the 4-position command
-/// (`--study studies/line-types.toml`) the factorisation 58 % of the samples (its segments
-/// half of that), the four solves 19 %, the Gram matrices 8 %; a case whose bases are shared
-/// ([`worst_noise_shared`]) skips them, so the default study's noise section solves the
-/// track 12 times per frequency instead of 36.
+/// (`--study studies/line-types.toml`) with a field per position, the factorisation 58 % of
+/// the samples (its segments half of that), the four solves 19 %, the Gram matrices 8 %. One
+/// field of every position's wheels factorises once per frequency for the four positions:
+/// that command's one-thread CPU (`perf stat` task-clock, alternated with the build of one
+/// field per position, 3 rounds, load average about 2) 276–287 ms against 424–475 ms; one
+/// position 109 ms. A case whose bases are shared ([`worst_noise_shared`]) skips them, so
+/// the default study's noise section factorises the track 3 times per frequency instead of
+/// 36 (12 with one field per position).
 pub fn worst_noise(
     model: &Model,
     settings: &NoiseSettings,
@@ -147,18 +154,20 @@ pub fn worst_noise_requests(
     let layout = PositionLayout::for_model(model, env);
     let mut out = Vec::new();
     for (_, car) in env.cars(model, "envelope.")? {
-        for off in car_offsets(&car, &layout)? {
-            let at = NoiseAt {
-                track: &track,
-                vehicle_x: car.vehicle_x() + off,
-                loads: &[],
-                speeds_m_per_s: &[],
-                bands,
-                df_hz: env.df_hz,
-                decay: &[],
-            };
-            out.push(BasisRequest::new(&car, settings, &at)?);
+        let (_, xs) = car_positions(&car, &layout)?;
+        if xs.is_empty() {
+            continue;
         }
+        let at = NoiseAt {
+            track: &track,
+            vehicle_x: car.vehicle_x(),
+            loads: &[],
+            speeds_m_per_s: &[],
+            bands,
+            df_hz: env.df_hz,
+            decay: &[],
+        };
+        out.push(BasisRequest::new(&car, settings, &at, &xs)?);
     }
     Ok(out)
 }
@@ -236,12 +245,14 @@ pub(super) struct NoiseDesign<'a> {
     pub bases: Option<&'a NoiseBases>,
 }
 
-/// The car offsets of `layout` for `car` (m from its nominal position), the layout checked
-/// against the car first.
-fn car_offsets(car: &Model, layout: &PositionLayout) -> Result<Vec<f64>> {
+/// The car offsets of `layout` for `car` (m from its nominal position) and the car centres
+/// they give (m along the rail), the layout checked against the car first.
+fn car_positions(car: &Model, layout: &PositionLayout) -> Result<(Vec<f64>, Vec<f64>)> {
     layout.validate("envelope.")?;
     layout.check_geometry(car, "envelope.")?;
-    Ok(layout.offsets(car.layout.spacing()))
+    let offsets = layout.offsets(car.layout.spacing());
+    let xs = offsets.iter().map(|off| car.vehicle_x() + off).collect();
+    Ok((offsets, xs))
 }
 
 /// The worst case of one car over the positions, loads and speeds of the envelope.
@@ -256,25 +267,24 @@ pub(super) fn car_noise(d: &NoiseDesign<'_>) -> Result<WorstNoise> {
         )
         .into());
     }
-    let offsets = car_offsets(d.model, d.layout)?;
+    let (offsets, xs) = car_positions(d.model, d.layout)?;
     let speeds: Vec<f64> = env.speeds_kmh.iter().map(|v| v / 3.6).collect();
     let ns = speeds.len();
-    let mut per_position: Vec<Vec<Vec<BandVelocities>>> = Vec::with_capacity(offsets.len());
-    let mut grid_points = 0;
-    for off in &offsets {
+    // one field of every position's wheels: one factorisation per frequency for them all
+    let (per_position, grid_points) = if xs.is_empty() {
+        (Vec::new(), 0)
+    } else {
         let at = NoiseAt {
             track: d.track,
-            vehicle_x: d.model.vehicle_x() + off,
+            vehicle_x: xs[0],
             loads: d.loads,
             speeds_m_per_s: &speeds,
             bands: d.bands,
             df_hz: env.df_hz,
             decay: d.decay,
         };
-        let (v, g) = noise_velocities_shared(d.model, d.settings, &at, d.bases)?;
-        per_position.push(v);
-        grid_points = g;
-    }
+        noise_velocities_positions(d.model, d.settings, &at, &xs, d.bases)?
+    };
     let compose = |v: &[BandVelocities]| compose_spectrum(d.settings, v, d.decay, grid_points);
     let case_name = |c: usize| (d.loads[c / ns].name.clone(), env.speeds_kmh[c % ns]);
     let mut cases = Vec::with_capacity(offsets.len() * d.loads.len() * ns);

@@ -3,10 +3,14 @@
 //! `I_v = ∫⟨v²(x)⟩dx` along the rail, `Σ_j⟨v_j²⟩` under the wheels and, on a two-layer
 //! support, `Σ_i⟨v_s,i²⟩` of the sleepers.
 //!
-//! One track plan holds the four wheels, a uniform grid along the whole modelled rail `[0, L]`
-//! and, with a sleeper layer, the rail seats; per frequency one factorisation and four solves
-//! (one from each wheel, [`FactoredLanes::receptances`]) give `α(x, x_j)` at every point, so
-//! the cost per point is a few products, not a solve. The contact forces per unit
+//! One track plan holds the four wheels of each car position, a uniform grid along the whole
+//! modelled rail `[0, L]` and, with a sleeper layer, the rail seats; per frequency one
+//! factorisation serves every position, and four solves per position (one from each wheel,
+//! [`FactoredLanes::receptances`]) give `α(x, x_j)` at every point, so the cost per point is
+//! a few products, not a solve. A field of several positions ([`NoiseField::new_positions`])
+//! is another plan than each position's own (the other wheels split the rail's segments): the
+//! same model, equal to round-off (measured at most 1e-11 relative on the band velocities of
+//! the default study's noise tables). The contact forces per unit
 //! irregularity at wheel 1 are `F = (α_R + A_W + I/K_H)⁻¹·r`, `r_j = e^{iω(x_j − x_1)/V}`
 //! ([`contact_forces`]), and `u(x) = −Σ_j α(x, x_j)·F_j`: the transfer `H` of
 //! [`crate::physics::coupled`] at every point. Then `⟨v²⟩ = ∫_band ω²|H|²·G_r(f, V) df`
@@ -16,8 +20,9 @@
 //!
 //! The per-frequency work splits in two ([`NoiseField::band_velocities`] is the one then the
 //! other, the same arithmetic in the same order). The **basis** ([`NoiseField::basis`],
-//! [`NoiseBasis`]): the factorisation, the four solves, the 4×4 receptance among the wheels
-//! `α_R`, the sleeper transmissibility and the three Gram matrices of the quadratic forms;
+//! [`NoiseBasis`]): the factorisation, the solves, per position the 4×4 receptance among its
+//! wheels `α_R` and the three Gram matrices of the quadratic forms, the sleeper
+//! transmissibility;
 //! it depends on the track, the wheels' positions and the band grid only, never on the load
 //! or the speed, so fields that differ only in those share it ([`NoiseField::basis_key`]).
 //! The **cheap part** per load and speed ([`NoiseField::band_velocities_with`]): the
@@ -57,13 +62,15 @@ pub struct BandVelocities {
 /// A band: nominal centre and edges `(centre, lo, hi)`, Hz.
 pub type Band = (f64, f64, f64);
 
-/// The plan of the band velocities of one car position on one track.
+/// The plan of the band velocities of one or several car positions on one track: the points
+/// are the four wheels of each position (`4p..4p + 4`), the rail grid, then the rail seats.
 #[derive(Debug, Clone)]
 pub struct NoiseField {
     plan: TrackPlan,
     support: Support,
-    wheel_x: [f64; 4],
-    /// Trapezoid weights of the grid points along the rail, m (points `4..4 + len`).
+    /// The wheels' positions of each car position, m.
+    wheel_x: Vec<[f64; 4]>,
+    /// Trapezoid weights of the grid points along the rail, m (points `4P..4P + len`).
     grid_w: Vec<f64>,
     /// Rail seats planned (points after the grid), 0 without a sleeper layer.
     seats: usize,
@@ -89,15 +96,46 @@ impl NoiseField {
         top_hz: f64,
         points_per_wavelength: usize,
     ) -> Result<Self> {
+        Self::new_positions(
+            model,
+            track,
+            &[vehicle_x],
+            loads,
+            top_hz,
+            points_per_wavelength,
+        )
+    }
+
+    /// [`NoiseField::new`] for the car centred at each of `vehicle_xs` m (at least one): one
+    /// plan of every position's wheels, the rail grid and the seats, so one factorisation
+    /// per frequency serves every position (as [`crate::physics::coupled::MultiCoupled`]
+    /// does for the PSD objective). Another plan's nodes than a position's own field: the
+    /// band velocities agree with [`NoiseField::new`]'s at round-off, not bit for bit (for
+    /// one position it is that field).
+    pub fn new_positions(
+        model: &Model,
+        track: &Track,
+        vehicle_xs: &[f64],
+        loads: &[LoadCase],
+        top_hz: f64,
+        points_per_wavelength: usize,
+    ) -> Result<Self> {
         let l = track.length_m;
-        let wheel_x = model.vehicle.wheelset_offsets().map(|d| vehicle_x + d);
-        if !(wheel_x[3] > 0.0 && wheel_x[0] < l) {
-            return Err(InvalidInput::new(
-                "vehicle_x",
-                format!("every wheelset must stand inside the rail (0, {l}) m"),
-                vehicle_x,
-            )
-            .into());
+        if vehicle_xs.is_empty() {
+            return Err(InvalidInput::new("vehicle_x", "must give a car position", "none").into());
+        }
+        let mut wheel_x = Vec::with_capacity(vehicle_xs.len());
+        for &vehicle_x in vehicle_xs {
+            let w = model.vehicle.wheelset_offsets().map(|d| vehicle_x + d);
+            if !(w[3] > 0.0 && w[0] < l) {
+                return Err(InvalidInput::new(
+                    "vehicle_x",
+                    format!("every wheelset must stand inside the rail (0, {l}) m"),
+                    vehicle_x,
+                )
+                .into());
+            }
+            wheel_x.push(w);
         }
         if !(top_hz.is_finite() && top_hz > 0.0 && points_per_wavelength >= 2) {
             return Err(InvalidInput::new(
@@ -113,7 +151,7 @@ impl NoiseField {
         let h_max = 2.0 * PI / k / points_per_wavelength as f64;
         let m = (l / h_max).ceil().max(2.0) as usize;
         let h = l / m as f64;
-        let mut points = wheel_x.to_vec();
+        let mut points: Vec<f64> = wheel_x.iter().flatten().copied().collect();
         let mut grid_w = Vec::with_capacity(m + 1);
         for i in 0..=m {
             points.push(if i == m { l } else { i as f64 * h });
@@ -125,6 +163,14 @@ impl NoiseField {
         } else {
             0
         };
+        let geometry = format!(
+            "{track:?} wheels {:?} top {} ppw {points_per_wavelength}",
+            wheel_x
+                .iter()
+                .map(|w| w.map(f64::to_bits))
+                .collect::<Vec<_>>(),
+            top_hz.to_bits()
+        );
         Ok(Self {
             plan: track.plan(&points)?,
             support: track.support.clone(),
@@ -137,11 +183,7 @@ impl NoiseField {
                 .map(|c| input_filter(model, c.payload_kg))
                 .collect(),
             wheel: model.wheel_roughness.clone(),
-            geometry: format!(
-                "{track:?} wheels {:?} top {} ppw {points_per_wavelength}",
-                wheel_x.map(f64::to_bits),
-                top_hz.to_bits()
-            ),
+            geometry,
         })
     }
 
@@ -150,9 +192,15 @@ impl NoiseField {
         self.grid_w.len()
     }
 
-    /// The band velocities of every load (outer) and speed (inner, m/s) for the bands
-    /// `bands`, each integrated on a uniform grid of step at most `df_hz`:
-    /// `out[load·speeds.len() + s][band]`. The rail's input `G_r` (and a wheel roughness's
+    /// Car positions planned.
+    pub fn positions(&self) -> usize {
+        self.wheel_x.len()
+    }
+
+    /// The band velocities of every car position (outer), load and speed (inner, m/s) for
+    /// the bands `bands`, each integrated on a uniform grid of step at most `df_hz`:
+    /// `out[(position·loads + load)·speeds.len() + s][band]` (for one position
+    /// `out[load·speeds.len() + s][band]`). The rail's input `G_r` (and a wheel roughness's
     /// `G_w`, planned with the field) is filtered by the load's contact filter.
     ///
     /// It is [`NoiseField::basis`] (the factorisations) then
@@ -187,8 +235,10 @@ impl NoiseField {
     /// track and four solves, the receptances among the wheels `α(x_i, x_j)` and the three
     /// Hermitian 4×4 Gram matrices `M_jk = Σ_t w_t·conj(α(x_t, x_j))·α(x_t, x_k)` of the rail
     /// grid (trapezoid weights), the wheels (weight 1) and the rail seats (weight
-    /// `|u_s/u_r|²`, the sleeper transmissibility), about 1 KB per frequency. Frequencies are solved in ordered chunks
-    /// ([`par_frequencies`]), so the bits do not depend on the number of threads.
+    /// `|u_s/u_r|²`, the sleeper transmissibility), about 1 KB per frequency and car
+    /// position (one factorisation and four solves per position serve them all).
+    /// Frequencies are solved in ordered chunks ([`par_frequencies`]), so the bits do not
+    /// depend on the number of threads.
     pub fn basis(&self, bands: &[Band], df_hz: f64) -> Result<NoiseBasis> {
         check_df(df_hz)?;
         let freqs: Vec<f64> = bands.iter().flat_map(|&b| band_grid(b, df_hz)).collect();
@@ -223,21 +273,28 @@ impl NoiseField {
         }
         let grids: Vec<Vec<f64>> = bands.iter().map(|&b| band_grid(b, df_hz)).collect();
         let freqs: Vec<f64> = grids.iter().flatten().copied().collect();
-        let unit: Vec<Vec<[f64; 3]>> = {
+        let np = self.positions();
+        // unit[k][p]: frequency k, car position p
+        let unit: Vec<Vec<Vec<[f64; 3]>>> = {
             use rayon::prelude::*;
             freqs
                 .par_iter()
-                .zip(basis.at.par_iter())
+                .zip(basis.at.par_chunks(np))
                 .with_min_len(16)
-                .map(|(&f, b)| self.at_frequency(f, b, speeds))
+                .map(|(&f, b)| {
+                    (0..np)
+                        .map(|p| self.at_frequency(f, p, &b[p], speeds))
+                        .collect::<Result<Vec<_>>>()
+                })
                 .collect::<Result<_>>()?
         };
         let cases = self.loads.len() * speeds.len();
-        let mut out = vec![Vec::with_capacity(bands.len()); cases];
+        let mut out = vec![Vec::with_capacity(bands.len()); np * cases];
         let mut k0 = 0;
         for (b, grid) in bands.iter().zip(&grids) {
             let n = grid.len();
-            for (c, case) in out.iter_mut().enumerate() {
+            for (pc, case) in out.iter_mut().enumerate() {
+                let (p, c) = (pc / cases, pc % cases);
                 let v = speeds[c % speeds.len()];
                 let load = c / speeds.len();
                 let fl = &self.filters[load];
@@ -246,13 +303,13 @@ impl NoiseField {
                     let w = if i == 0 || i + 1 == n { 0.5 } else { 1.0 };
                     let step = (grid[n - 1] - grid[0]) / (n - 1) as f64;
                     let g = (2.0 * PI * f).powi(2) * fl.temporal_psd(&model.irregularity, f, v);
-                    for (s, u) in sums.iter_mut().zip(unit[k0 + i][c]) {
+                    for (s, u) in sums.iter_mut().zip(unit[k0 + i][p][c]) {
                         *s += w * step * g * u;
                     }
                     // the wheels' own roughness: per unit PSD of each, after the cases
                     if let Some(wr) = &self.wheel {
                         let g = (2.0 * PI * f).powi(2) * fl.temporal_psd(wr, f, v);
-                        for (s, u) in sums.iter_mut().zip(unit[k0 + i][cases + load]) {
+                        for (s, u) in sums.iter_mut().zip(unit[k0 + i][p][cases + load]) {
                             *s += w * step * g * u;
                         }
                     }
@@ -273,37 +330,44 @@ impl NoiseField {
     }
 
     /// [`NoiseField::basis`] at the frequencies `freqs`: one factorisation per frequency
-    /// (in lanes) and the solves from the four wheels to every planned point.
+    /// (in lanes) and the solves from every position's four wheels to every planned point;
+    /// `out[k·positions + p]`.
     fn basis_chunk(&self, freqs: &[f64]) -> Result<Vec<BasisAt>> {
-        let np = 4 + self.grid_w.len() + self.seats;
-        let targets: Vec<usize> = (0..np).collect();
+        let w0 = 4 * self.positions();
+        let targets: Vec<usize> = (0..w0 + self.grid_w.len() + self.seats).collect();
+        let sources: Vec<usize> = (0..w0).collect();
         let mut fact = FactoredLanes::empty(&self.plan);
-        let mut out = Vec::with_capacity(freqs.len());
+        let mut out = Vec::with_capacity(freqs.len() * self.positions());
         let mut k = 0;
-        fact.for_each_receptances(freqs, &[0, 1, 2, 3], &targets, |rows| {
+        fact.for_each_receptances(freqs, &sources, &targets, |rows| {
             let omega = 2.0 * PI * freqs[k];
-            let ar: [[C64; 4]; 4] = std::array::from_fn(|i| std::array::from_fn(|j| rows[j][i]));
             let seat_ratio = self.support.sleeper_transmissibility(omega);
-            let grams = self.grams(rows, seat_ratio);
-            out.push(BasisAt { ar, grams });
+            for p in 0..self.positions() {
+                let rows = &rows[4 * p..4 * p + 4];
+                let ar: [[C64; 4]; 4] =
+                    std::array::from_fn(|i| std::array::from_fn(|j| rows[j][4 * p + i]));
+                let grams = self.grams(rows, p, seat_ratio);
+                out.push(BasisAt { ar, grams });
+            }
             k += 1;
         })?;
         Ok(out)
     }
 
-    /// Per (load, speed), at frequency `f` from its basis `b`: `[Σ_x w|u|², Σ_j|u_j|²,
+    /// Per (load, speed), at frequency `f` for car position `p` from its basis `b`: `[Σ_x w|u|², Σ_j|u_j|²,
     /// Σ_i|u_s,i|²]` per unit irregularity at wheel 1 (m³, m², m² per m² of irregularity);
     /// with a wheel roughness, then per load the same sums of `Σ_j|t_j(x)|²`, the response
     /// to a unit roughness at each wheel alone, summed in power over the wheels.
-    fn at_frequency(&self, f: f64, b: &BasisAt, speeds: &[f64]) -> Result<Vec<[f64; 3]>> {
+    fn at_frequency(&self, f: f64, p: usize, b: &BasisAt, speeds: &[f64]) -> Result<Vec<[f64; 3]>> {
         let omega = 2.0 * PI * f;
+        let wheel_x = &self.wheel_x[p];
         let (ar, grams) = (&b.ar, &b.grams);
         let mut out = Vec::with_capacity(self.loads.len() * speeds.len());
         for load in &self.loads {
             let aw = load.wheelset_receptance(omega)?;
             for &v in speeds {
                 let r: [C64; 4] = std::array::from_fn(|j| {
-                    C64::from_polar(1.0, omega * (self.wheel_x[j] - self.wheel_x[0]) / v)
+                    C64::from_polar(1.0, omega * (wheel_x[j] - wheel_x[0]) / v)
                 });
                 let fj = contact_forces(ar, &aw, load.k_h, &r).ok_or_else(|| Error::Numerical {
                     what: "wheel–rail coupled solve",
@@ -351,12 +415,15 @@ impl NoiseField {
     }
 
     /// The Hermitian 4×4 matrices `M_jk = Σ_t w_t·conj(α(x_t, x_j))·α(x_t, x_k)` of the rail
-    /// grid (trapezoid weights), the wheel points (weight 1) and the rail seats (weight
-    /// `|u_s/u_r|²` of `seat_ratio`; zero without a sleeper layer), from `rows[j][t] = α(x_t,
-    /// x_j)`: `|Σ_j α_j F_j|²` summed over the points is `F^H·M·F`, so the sums over the
+    /// grid (trapezoid weights), the wheel points of car position `p` (weight 1) and the rail
+    /// seats (weight `|u_s/u_r|²` of `seat_ratio`; zero without a sleeper layer), from
+    /// `rows[j][t] = α(x_t, x_j)`, `j` position `p`'s wheels: `|Σ_j α_j F_j|²` summed over the points is `F^H·M·F`, so the sums over the
     /// points are formed once per frequency, not once per load and speed.
-    fn grams(&self, rows: &[Vec<C64>], seat_ratio: Option<C64>) -> [Gram; 3] {
-        let g0 = 4 + self.grid_w.len();
+    fn grams(&self, rows: &[Vec<C64>], p: usize, seat_ratio: Option<C64>) -> [Gram; 3] {
+        let (w0, g0) = (
+            4 * self.positions(),
+            4 * self.positions() + self.grid_w.len(),
+        );
         let gram = |points: &mut dyn Iterator<Item = (usize, f64)>| -> Gram {
             let mut m = [[C64::new(0.0, 0.0); 4]; 4];
             for (t, w) in points {
@@ -377,8 +444,8 @@ impl NoiseField {
                 })
             })
         };
-        let rail = gram(&mut self.grid_w.iter().enumerate().map(|(i, &w)| (4 + i, w)));
-        let wheels = gram(&mut (0..4).map(|t| (t, 1.0)));
+        let rail = gram(&mut self.grid_w.iter().enumerate().map(|(i, &w)| (w0 + i, w)));
+        let wheels = gram(&mut (4 * p..4 * p + 4).map(|t| (t, 1.0)));
         let seats = match seat_ratio {
             Some(r) => {
                 let w = r.norm_sqr();
@@ -404,7 +471,8 @@ struct BasisAt {
 
 /// The load- and speed-independent part of a [`NoiseField`] on a band grid
 /// ([`NoiseField::basis`]): per frequency the receptances among the wheels and the Gram
-/// matrices, about 1 KB per frequency. It serves every field of the same
+/// matrices of each car position, about 1 KB per frequency and position. It serves every
+/// field of the same
 /// [`NoiseField::basis_key`] (the same track, wheels, rail grid and band grid), whatever its
 /// loads and speeds.
 #[derive(Debug, Clone)]

@@ -132,10 +132,11 @@ pub trait Progress: Sync {
     /// `[search] extend` widens study `study` by `cases` more cases (each then reported by
     /// [`Progress::case_done`]).
     fn extend_start(&self, _study: usize, _cases: usize) {}
-    /// The noise section of study `study` (`[noise]`) solved `fields` car-position fields
-    /// (of its cases not found on disk) from `bases` factorisations of the track over the
-    /// band grid, each computed once: the fields of cases that differ only in their loads
-    /// and speeds share one ([`crate::design::noise::NoiseBases`]).
+    /// The noise section of study `study` (`[noise]`) solved `fields` noise fields (one per
+    /// car of each case not found on disk, its car positions in one plan) from `bases` bases
+    /// (each the factorisations of the track over the band grid), each computed once: the
+    /// fields of cases that differ only in their loads and speeds share one
+    /// ([`crate::design::noise::NoiseBases`]).
     fn noise_solved(&self, _study: usize, _fields: usize, _bases: usize) {}
     /// Whether the run is cancelled: checked between cases and between time-domain cases,
     /// where a cancelled run stops with [`Error::Cancelled`] (every finished case file stays
