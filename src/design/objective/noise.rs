@@ -139,9 +139,9 @@ pub fn worst_noise_shared(
     worst_on(model, settings, env, bands, Some(bases))
 }
 
-/// The fields (without their loads) that [`worst_noise`] of the same arguments solves, car
-/// by car and position by position, as requests for [`NoiseBases::shared`]; the checks of
-/// the model, the envelope and the positions run first, as in [`worst_noise`].
+/// The fields (without their loads) that [`worst_noise`] of the same arguments solves, one
+/// per car (its car positions in one plan), as requests for [`NoiseBases::shared`]; the
+/// checks of the model, the envelope and the positions run first, as in [`worst_noise`].
 pub fn worst_noise_requests(
     model: &Model,
     settings: &NoiseSettings,
