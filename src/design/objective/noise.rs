@@ -17,18 +17,29 @@
 //!   in the velocities it is formed from); its position is `None`.
 //! - **Load weights** are refused (`envelope.load_weights`): a weighted mean of the loads'
 //!   worst levels is not derived for the noise objective.
-//! - **Reuse.** One track per design serves every car and position; per car and position one
-//!   [`crate::physics::noise::NoiseField`] (one factorisation of the track per frequency of
-//!   the band grids) serves every load and speed; the EN 15461 decay rates of the
-//!   decay-rate estimate ([`design_decay`]) are computed once per design. The field's plan
-//!   holds one car position's wheels, so each position costs its own factorisations (a
-//!   plan of every position's wheels would share them; the field has no such entry point
-//!   yet). The cost per design is measured in [`worst_noise`]'s documentation.
+//! - **Reuse.** One track per design serves every car and position; per car one
+//!   [`crate::physics::noise::NoiseField`] of every car position's wheels
+//!   ([`crate::physics::noise::NoiseField::new_positions`]) serves every position, load and
+//!   speed: its basis ([`crate::physics::noise::NoiseField::basis`]: per frequency of the
+//!   band grids one factorisation of the track for all positions, four solves per position,
+//!   each position's 4×4 wheel receptance and Gram matrices) depends on neither load nor
+//!   speed, and per load and speed only a 4×4 coupled solve and three 4×4 quadratic forms
+//!   follow. That plan is not a single position's own (the other wheels split the rail's
+//!   segments), so a position's levels agree with [`crate::design::noise::noise_spectra`]'s
+//!   at round-off (at most 1e-11 relative measured on the band velocities), not bit for bit.
+//!   The EN 15461 decay rates of the decay-rate estimate ([`design_decay`]) are computed once
+//!   per design. Across cases, [`worst_noise_shared`] takes the bases from a [`NoiseBases`]
+//!   store built from the [`worst_noise_requests`] of several cases: the report's noise
+//!   section shares them between the line types whose envelopes differ only in their loads
+//!   and speeds (the default study: 9 fields, 3 line types × 3 counts, from 3 bases, each of
+//!   4 positions), with the same bits. The cost per design is measured in [`worst_noise`]'s
+//!   documentation.
 
 use serde::{Deserialize, Serialize};
 
 use crate::design::noise::NoiseSpectrum;
-use crate::design::noise::{compose_spectrum, design_decay, noise_velocities_on, NoiseAt};
+use crate::design::noise::{compose_spectrum, design_decay, noise_velocities_positions, NoiseAt};
+use crate::design::noise::{BasisRequest, NoiseBases};
 use crate::error::{Error, InvalidInput, Result};
 use crate::physics::model::{LoadCase, Model};
 use crate::physics::noise::field::Band;
@@ -95,12 +106,79 @@ pub struct WorstNoise {
 /// wavelength: one position and car 0.24 s; 4 positions 0.75–0.92 s;
 /// 4 positions × 2 cars 1.53–1.71 s, so ≈ 0.2 s per (car, position), the EN 15461 decay
 /// (≈ 5 ms) once. A further load or speed adds, per frequency, a 4×4 coupled solve and three
-/// 4×4 quadratic forms ([`crate::physics::noise::field`]) to the same factorisations.
+/// 4×4 quadratic forms ([`crate::physics::noise::field`]) to the same factorisations. The
+/// basis is most of a field's cost: in a one-thread profile of the 4-position command
+/// (`--study studies/line-types.toml`) with a field per position, the factorisation 58 % of
+/// the samples (its segments half of that), the four solves 19 %, the Gram matrices 8 %. One
+/// field of every position's wheels factorises once per frequency for the four positions:
+/// that command's one-thread CPU (`perf stat` task-clock, alternated with the build of one
+/// field per position, 3 rounds, load average about 2) 276–287 ms against 424–475 ms; one
+/// position 109 ms. A case whose bases are shared ([`worst_noise_shared`]) skips them, so
+/// the default study's noise section factorises the track 3 times per frequency instead of
+/// 36 (12 with one field per position).
 pub fn worst_noise(
     model: &Model,
     settings: &NoiseSettings,
     env: &Envelope,
     bands: &[Band],
+) -> Result<WorstNoise> {
+    worst_on(model, settings, env, bands, None)
+}
+
+/// [`worst_noise`] with the bases of its fields taken from `bases` where it holds them
+/// (built by [`NoiseBases::shared`] from the [`worst_noise_requests`] of several cases): the
+/// same result, bit for bit, without solving the track again for a field another case
+/// shares.
+pub fn worst_noise_shared(
+    model: &Model,
+    settings: &NoiseSettings,
+    env: &Envelope,
+    bands: &[Band],
+    bases: &NoiseBases,
+) -> Result<WorstNoise> {
+    worst_on(model, settings, env, bands, Some(bases))
+}
+
+/// The fields (without their loads) that [`worst_noise`] of the same arguments solves, one
+/// per car (its car positions in one plan), as requests for [`NoiseBases::shared`]; the
+/// checks of the model, the envelope and the positions run first, as in [`worst_noise`].
+pub fn worst_noise_requests(
+    model: &Model,
+    settings: &NoiseSettings,
+    env: &Envelope,
+    bands: &[Band],
+) -> Result<Vec<BasisRequest>> {
+    model.validate()?;
+    env.validate(model, "envelope.")?;
+    let track = Track::from_model(model);
+    let layout = PositionLayout::for_model(model, env);
+    let mut out = Vec::new();
+    for (_, car) in env.cars(model, "envelope.")? {
+        let (_, xs) = car_positions(&car, &layout)?;
+        if xs.is_empty() {
+            continue;
+        }
+        let at = NoiseAt {
+            track: &track,
+            vehicle_x: car.vehicle_x(),
+            loads: &[],
+            speeds_m_per_s: &[],
+            bands,
+            df_hz: env.df_hz,
+            decay: &[],
+        };
+        out.push(BasisRequest::new(&car, settings, &at, &xs)?);
+    }
+    Ok(out)
+}
+
+/// [`worst_noise`], its fields' bases from `bases` where given.
+fn worst_on(
+    model: &Model,
+    settings: &NoiseSettings,
+    env: &Envelope,
+    bands: &[Band],
+    bases: Option<&NoiseBases>,
 ) -> Result<WorstNoise> {
     model.validate()?;
     env.validate(model, "envelope.")?;
@@ -121,6 +199,7 @@ pub fn worst_noise(
             bands,
             decay: &decay,
             vehicle: &name,
+            bases,
         })?;
         cases.extend(w.cases.iter().cloned());
         if best
@@ -162,6 +241,18 @@ pub(super) struct NoiseDesign<'a> {
     pub decay: &'a [crate::design::decay::BandDecay],
     /// The car's name in the cases ("" for the model's own car).
     pub vehicle: &'a str,
+    /// Bases shared with other cases ([`NoiseBases`]), if any.
+    pub bases: Option<&'a NoiseBases>,
+}
+
+/// The car offsets of `layout` for `car` (m from its nominal position) and the car centres
+/// they give (m along the rail), the layout checked against the car first.
+fn car_positions(car: &Model, layout: &PositionLayout) -> Result<(Vec<f64>, Vec<f64>)> {
+    layout.validate("envelope.")?;
+    layout.check_geometry(car, "envelope.")?;
+    let offsets = layout.offsets(car.layout.spacing());
+    let xs = offsets.iter().map(|off| car.vehicle_x() + off).collect();
+    Ok((offsets, xs))
 }
 
 /// The worst case of one car over the positions, loads and speeds of the envelope.
@@ -176,27 +267,24 @@ pub(super) fn car_noise(d: &NoiseDesign<'_>) -> Result<WorstNoise> {
         )
         .into());
     }
-    d.layout.validate("envelope.")?;
-    d.layout.check_geometry(d.model, "envelope.")?;
-    let offsets = d.layout.offsets(d.model.layout.spacing());
+    let (offsets, xs) = car_positions(d.model, d.layout)?;
     let speeds: Vec<f64> = env.speeds_kmh.iter().map(|v| v / 3.6).collect();
     let ns = speeds.len();
-    let mut per_position: Vec<Vec<Vec<BandVelocities>>> = Vec::with_capacity(offsets.len());
-    let mut grid_points = 0;
-    for off in &offsets {
+    // one field of every position's wheels: one factorisation per frequency for them all
+    let (per_position, grid_points) = if xs.is_empty() {
+        (Vec::new(), 0)
+    } else {
         let at = NoiseAt {
             track: d.track,
-            vehicle_x: d.model.vehicle_x() + off,
+            vehicle_x: xs[0],
             loads: d.loads,
             speeds_m_per_s: &speeds,
             bands: d.bands,
             df_hz: env.df_hz,
             decay: d.decay,
         };
-        let (v, g) = noise_velocities_on(d.model, d.settings, &at)?;
-        per_position.push(v);
-        grid_points = g;
-    }
+        noise_velocities_positions(d.model, d.settings, &at, &xs, d.bases)?
+    };
     let compose = |v: &[BandVelocities]| compose_spectrum(d.settings, v, d.decay, grid_points);
     let case_name = |c: usize| (d.loads[c / ns].name.clone(), env.speeds_kmh[c % ns]);
     let mut cases = Vec::with_capacity(offsets.len() * d.loads.len() * ns);
@@ -317,6 +405,7 @@ impl Evaluator {
             bands: &noise.1,
             decay: &decay,
             vehicle: "",
+            bases: None,
         })?;
         let (nl, ns) = (self.loads.len(), self.env.speeds_kmh.len());
         let worst_of = |cases: &[NoiseCase]| -> Result<Worst> {
