@@ -498,8 +498,9 @@ impl Robust {
 
 /// The objectives `objs` (the line types of one study, say) of one design, their tolerance
 /// samples sharing grid stages where they can: the objectives whose samples are the same
-/// tracks ([`Robust::samples_shared_with`]) take every sample's grid stage (the transfer
-/// rows of every car position, one factorisation per frequency) from the one of them with
+/// tracks (`Robust::samples_shared_with`: the same base model, samples, seed, fleet and car
+/// positions) take every sample's grid stage (the transfer rows of every car position, one
+/// factorisation per frequency) from the one of them with
 /// the most loads, once per sample and car ([`stage_cars`], [`worst_over_staged`]: each
 /// objective's rows of the loads it has; a car whose loads, grid or positions the stage does
 /// not hold computes its own). Every result is [`Objective::evaluate`]'s, bit for bit. An

@@ -5,7 +5,7 @@
 //! Every (car, position) pair costs its grid stage (the transfer rows on the grid, one
 //! factorisation per frequency for every position of a car), then its refinements and
 //! certificate, which cost several times more. Only the largest value counts, so a pair whose
-//! upper bound over the whole speed range and band ([`Evaluator::position_bound`]) cannot
+//! upper bound over the whole speed range and band (`Evaluator::position_bound`) cannot
 //! reach the largest value refined so far is skipped: the pairs are refined highest bound
 //! first and the search stops at the first pair whose bound, times `1 +` [`PRUNE_MARGIN`], is
 //! at most that value. A skipped pair's value and certified bound are at most its bound, so
