@@ -402,6 +402,12 @@ impl Robust {
         self.nominal(model)
     }
 
+    /// Whether this objective samples tracks of a non-zero tolerance (whose grid stages
+    /// [`evaluate_shared`] may share between objectives).
+    pub fn has_sampled_tracks(&self) -> bool {
+        !self.is_plain() && !self.samples_are_nominal()
+    }
+
     /// Whether every sample is the regular track on the nominal's positions (no samples, or
     /// a zero tolerance): the samples are then the nominal's value, not computed.
     fn samples_are_nominal(&self) -> bool {

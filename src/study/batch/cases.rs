@@ -242,10 +242,18 @@ pub(super) fn compute_missing(
     progress: &dyn Progress,
 ) -> Result<()> {
     let evs = evaluators(studies, todo)?;
-    // the cases of one count of one study together (their line types may share grid stages)
-    let mut groups: BTreeMap<(usize, usize), Vec<&CaseKey>> = BTreeMap::new();
-    for k in todo {
-        groups.entry((k.study, k.sleepers)).or_default().push(k);
+    // the sampled cases of one count of one study together (their line types may share the
+    // samples' grid stages); every other case alone, saved as soon as it is computed
+    let mut groups: BTreeMap<(usize, usize, usize), Vec<&CaseKey>> = BTreeMap::new();
+    for (i, k) in todo.iter().enumerate() {
+        let sampled = evs
+            .get(&(k.study, k.line))
+            .is_some_and(Robust::has_sampled_tracks);
+        let alone = if sampled { 0 } else { i + 1 };
+        groups
+            .entry((k.study, k.sleepers, alone))
+            .or_default()
+            .push(k);
     }
     let groups: Vec<Vec<&CaseKey>> = groups.into_values().collect();
     groups.par_iter().try_for_each(|keys| -> Result<()> {
