@@ -75,17 +75,7 @@ fn by_hand(model: &Model, env: &Envelope) -> Vec<(String, f64, String, f64, Vec<
 /// levels to 1e-8 dB, on a two-layer support with a wheel roughness and 3 positions.
 #[test]
 fn one_plan_of_every_position_agrees_with_each() {
-    use sleeper_spacing::physics::model::SupportLayer;
-    let mut model = Model::default();
-    model.layout.sleepers = 60;
-    model.support.layer = Some(SupportLayer {
-        sleeper_mass_kg: 140.0,
-        stiffness_n_per_m: 1.0e8,
-        damping_n_s_per_m: 8.0e4,
-        pad_loss_factor: None,
-        loss_factor: None,
-    });
-    model.wheel_roughness = Some(crate::wheel_roughness::wheel());
+    let model = layered_rough_model(60);
     let settings = NoiseSettings::default();
     let bands = noise_bands(&model, [800.0, 1000.0], "band").expect("bands");
     let a = model.layout.spacing();
@@ -363,19 +353,10 @@ fn bad_inputs_are_refused() {
 /// basis of another key is refused.
 #[test]
 fn a_basis_serves_other_loads_bit_for_bit() {
-    use sleeper_spacing::physics::model::{LoadCase, SupportLayer};
+    use sleeper_spacing::physics::model::LoadCase;
     use sleeper_spacing::physics::noise::NoiseField;
     use sleeper_spacing::physics::track::Track;
-    let mut model = Model::default();
-    model.layout.sleepers = 40;
-    model.support.layer = Some(SupportLayer {
-        sleeper_mass_kg: 140.0,
-        stiffness_n_per_m: 1.0e8,
-        damping_n_s_per_m: 8.0e4,
-        pad_loss_factor: None,
-        loss_factor: None,
-    });
-    model.wheel_roughness = Some(crate::wheel_roughness::wheel());
+    let model = layered_rough_model(40);
     let track = Track::from_model(&model);
     let bands = noise_bands(&model, [1000.0, 1000.0], "band").expect("bands");
     let (top, df, ppw) = (bands[0].2, 8.0, 4);
@@ -459,4 +440,22 @@ fn shared_bases_give_worst_noise_bit_for_bit() {
         serde_json::to_string(&own).expect("json")
     );
     assert_eq!((bases.fields(), bases.computed()), (3, 2));
+}
+
+/// The default model with `sleepers` sleepers on a two-layer support (140 kg sleepers on a
+/// 1e8 N/m, 8e4 N·s/m layer) and the wheels' roughness of `crate::wheel_roughness`: every
+/// branch of a noise field (the sleepers' Gram, the wheel term) in play.
+fn layered_rough_model(sleepers: usize) -> Model {
+    use sleeper_spacing::physics::model::SupportLayer;
+    let mut model = Model::default();
+    model.layout.sleepers = sleepers;
+    model.support.layer = Some(SupportLayer {
+        sleeper_mass_kg: 140.0,
+        stiffness_n_per_m: 1.0e8,
+        damping_n_s_per_m: 8.0e4,
+        pad_loss_factor: None,
+        loss_factor: None,
+    });
+    model.wheel_roughness = Some(crate::wheel_roughness::wheel());
+    model
 }

@@ -636,11 +636,9 @@ mod tests {
         }
     }
 
-    /// With every phase free, the rows' bound of a whole grid interval is at least the box
-    /// bound of that interval at any wavenumbers (what lets the first pass skip a box) and at
-    /// least a dense sampling of `|H|` over a comb-wide range.
-    #[test]
-    fn free_phase_bound_is_above_the_interval_box() {
+    /// Rows with a sharp resonance (`1/(f_r − f + iγ)` on a 1 Hz grid, `γ` = 0.5 Hz) on the
+    /// interval 1200–1201 Hz as its cubic, and the wheel offsets of the paper's car, m.
+    fn resonant_interval() -> (Cubic, [f64; 4]) {
         let row = |f: f64| -> [C64; 4] {
             std::array::from_fn(|j| {
                 let amp = C64::new(1.0 + 0.3 * j as f64, 0.2 * j as f64 - 0.1);
@@ -648,7 +646,15 @@ mod tests {
             })
         };
         let cu = Cubic::new(&row(1199.0), &row(1200.0), &row(1201.0), &row(1202.0));
-        let dx = [0.0, -2.5, -12.6, -15.1];
+        (cu, [0.0, -2.5, -12.6, -15.1])
+    }
+
+    /// With every phase free, the rows' bound of a whole grid interval is at least the box
+    /// bound of that interval at any wavenumbers (what lets the first pass skip a box) and at
+    /// least a dense sampling of `|H|` over a comb-wide range.
+    #[test]
+    fn free_phase_bound_is_above_the_interval_box() {
+        let (cu, dx) = resonant_interval();
         let (free, sq) = free_phase_rows(&cu);
         for n in [(54.0, 60.0), (59.0, 59.3), (59.1, 59.101), (10.0, 200.0)] {
             let hb = h_bound(&cu, &dx, (0.0, 1.0), n);
@@ -670,14 +676,7 @@ mod tests {
     /// sampled maximum (the bound closes as the box shrinks).
     #[test]
     fn box_bound_is_above_the_model_and_closes() {
-        let row = |f: f64| -> [C64; 4] {
-            std::array::from_fn(|j| {
-                let amp = C64::new(1.0 + 0.3 * j as f64, 0.2 * j as f64 - 0.1);
-                amp / C64::new(1200.4 + 0.2 * j as f64 - f, 0.5)
-            })
-        };
-        let cu = Cubic::new(&row(1199.0), &row(1200.0), &row(1201.0), &row(1202.0));
-        let dx = [0.0, -2.5, -12.6, -15.1];
+        let (cu, dx) = resonant_interval();
         let boxes = [
             ((0.0, 1.0), (54.0, 60.0)),
             ((0.0, 1.0), (59.0, 59.3)),

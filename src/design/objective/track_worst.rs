@@ -70,8 +70,13 @@ pub fn worst_over_cars(
         }
         return Ok(out);
     }
-    let stages = stage_cars(cars, track)?;
-    worst_over_staged(cars, track, &stages)
+    let mut stages = stage_cars(cars, track)?;
+    let rows = stages
+        .iter_mut()
+        .map(|s| std::mem::take(&mut s.rows))
+        .collect();
+    let refs: Vec<&GridStage> = stages.iter().map(|s| &s.stage).collect();
+    refine_pruned(cars, track, &refs, rows)
 }
 
 /// One car's grid stage on one track ([`stage_cars`]): what [`worst_over_staged`] reads, for
@@ -133,27 +138,34 @@ pub fn worst_over_staged(
                 rows.push(r);
             }
             None => {
-                let mut s = stage_cars(&[(ev, m, layout)], track)?;
-                let s = s.pop().ok_or_else(|| crate::error::Error::Failure {
-                    what: "objective",
-                    detail: "no grid stage".into(),
-                })?;
-                rows.push(Vec::new());
+                let mut s = stage_cars(&[(ev, m, layout)], track)?
+                    .pop()
+                    .ok_or_else(|| crate::error::Error::Failure {
+                        what: "objective",
+                        detail: "no grid stage".into(),
+                    })?;
+                rows.push(std::mem::take(&mut s.rows));
                 own.push(Some(s));
             }
         }
     }
-    for (r, o) in rows.iter_mut().zip(own.iter_mut()) {
-        if let Some(s) = o {
-            *r = std::mem::take(&mut s.rows);
-        }
-    }
-    let stage_of = |c: usize| -> &GridStage {
-        match &own[c] {
-            Some(s) => &s.stage,
-            None => &stages[c].stage,
-        }
-    };
+    let refs: Vec<&GridStage> = own
+        .iter()
+        .zip(stages)
+        .map(|(o, s)| o.as_ref().map_or(&s.stage, |o| &o.stage))
+        .collect();
+    refine_pruned(cars, track, &refs, rows)
+}
+
+/// The pruned search of [`worst_over_cars`] over the grid stages `stages[c]` and transfer
+/// rows `rows[c][p]` of every car `c`: every pair bounded, refined highest bound first until a
+/// bound, times `1 +` [`PRUNE_MARGIN`], is at most the largest value refined.
+fn refine_pruned(
+    cars: &[(&Evaluator, &Model, &PositionLayout)],
+    track: &Track,
+    stages: &[&GridStage],
+    mut rows: Vec<Vec<Vec<[C64; 4]>>>,
+) -> Result<TrackWorst> {
     // (bound, car, position)
     let mut order: Vec<(f64, usize, usize)> = Vec::new();
     for (c, &(ev, m, _)) in cars.iter().enumerate() {
@@ -163,8 +175,9 @@ pub fn worst_over_staged(
         }
     }
     order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-    let workspaces: Vec<_> = (0..cars.len())
-        .map(|c| RefCell::new(stage_of(c).mc.workspace()))
+    let workspaces: Vec<_> = stages
+        .iter()
+        .map(|s| RefCell::new(s.mc.workspace()))
         .collect();
     let mut out = TrackWorst {
         value: f64::NEG_INFINITY,
@@ -178,7 +191,7 @@ pub fn worst_over_staged(
         }
         let (ev, m, _) = cars[c];
         let tp = std::mem::take(&mut rows[c][p]);
-        let ((w, _, _), _) = ev.refine_position(m, track, stage_of(c), &workspaces[c], p, tp)?;
+        let ((w, _, _), _) = ev.refine_position(m, track, stages[c], &workspaces[c], p, tp)?;
         out.value = out.value.max(w.value);
         out.upper_bound = out.upper_bound.zip(w.upper_bound).map(|(a, b)| a.max(b));
         out.refined += 1;
