@@ -22,6 +22,7 @@ pub mod integrate;
 pub mod irregularity;
 mod plan;
 pub mod rail;
+mod seat;
 mod stability;
 mod system;
 pub mod welch;

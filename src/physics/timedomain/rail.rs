@@ -504,21 +504,51 @@ impl ModalRail {
         // of a load and a store of the sums as well); each sum still adds the rows in
         // order, from 0, so the bits are those of the row-by-row loop (unit test).
         let rows = self.nrows.min(y.len());
+        #[inline(always)]
+        fn store<const B: usize>(
+            (e, o): ([f64; B], [f64; B]),
+            i0: usize,
+            even: &mut [f64],
+            odd: &mut [f64],
+        ) {
+            even[i0..i0 + B].copy_from_slice(&e);
+            odd[i0..i0 + B].copy_from_slice(&o);
+        }
         let mut i0 = 0;
         while h - i0 >= 16 {
-            seat_block::<16>(&self.half_rows, h, rows, y, i0, even, odd);
+            store(
+                seat_sums::<16>(&self.half_rows, h, rows, y, i0),
+                i0,
+                even,
+                odd,
+            );
             i0 += 16;
         }
         if h - i0 >= 8 {
-            seat_block::<8>(&self.half_rows, h, rows, y, i0, even, odd);
+            store(
+                seat_sums::<8>(&self.half_rows, h, rows, y, i0),
+                i0,
+                even,
+                odd,
+            );
             i0 += 8;
         }
         if h - i0 >= 4 {
-            seat_block::<4>(&self.half_rows, h, rows, y, i0, even, odd);
+            store(
+                seat_sums::<4>(&self.half_rows, h, rows, y, i0),
+                i0,
+                even,
+                odd,
+            );
             i0 += 4;
         }
         while i0 < h {
-            seat_block::<1>(&self.half_rows, h, rows, y, i0, even, odd);
+            store(
+                seat_sums::<1>(&self.half_rows, h, rows, y, i0),
+                i0,
+                even,
+                odd,
+            );
             i0 += 1;
         }
         for i in 0..n / 2 {
@@ -528,6 +558,62 @@ impl ModalRail {
         if n % 2 == 1 {
             out[h - 1] = even[h - 1] + odd[h - 1];
         }
+    }
+
+    /// For each pair `p` of `ps` (`p < ⌈N/2⌉`), sleepers `p` and `N − 1 − p` of
+    /// [`ModalRail::rows_at_sleepers`]: the same sums in the same order, so the same bits (the
+    /// pairs' sums run side by side, not one latency chain after another). For the middle
+    /// sleeper of an odd count both values are that sleeper's. Panics off the regular layout.
+    #[inline(always)]
+    pub(crate) fn seat_pairs<const B: usize>(&self, y: &[f64], ps: [usize; B]) -> [(f64, f64); B] {
+        let n = self.sleepers.len();
+        let h = n.div_ceil(2);
+        let rows = self.nrows.min(y.len());
+        // sleeper p's row over the base rows is `by_sleeper[p·nrows ..]` (= `half_rows[b·h + p]`)
+        let cols: [&[f64]; B] =
+            std::array::from_fn(|k| &self.by_sleeper[ps[k] * self.nrows..][..rows]);
+        let y = &y[..rows];
+        let mut e = [0.0f64; B];
+        let mut o = [0.0f64; B];
+        let pairs = rows / 2;
+        for j in 0..pairs {
+            let (ye, yo) = (y[2 * j], y[2 * j + 1]);
+            for k in 0..B {
+                e[k] += ye * cols[k][2 * j];
+                o[k] += yo * cols[k][2 * j + 1];
+            }
+        }
+        if rows % 2 == 1 {
+            for k in 0..B {
+                e[k] += y[rows - 1] * cols[k][rows - 1];
+            }
+        }
+        std::array::from_fn(|k| {
+            if n % 2 == 1 && ps[k] == h - 1 {
+                (e[k] + o[k], e[k] + o[k])
+            } else {
+                (e[k] + o[k], e[k] - o[k])
+            }
+        })
+    }
+
+    /// The Euclidean norm of sleeper `p`'s (and its mirror `N − 1 − p`'s) row of
+    /// [`ModalRail::rows_at_sleepers`] over the base rows, for every `p < ⌈N/2⌉`: by
+    /// Cauchy–Schwarz, a change `Δy` of the coordinates moves those two values by at most the
+    /// norm times `‖Δy‖₂`. Empty off the regular layout.
+    pub(crate) fn seat_pair_norms(&self) -> Vec<f64> {
+        if self.half_rows.is_empty() {
+            return Vec::new();
+        }
+        let h = self.sleepers.len().div_ceil(2);
+        (0..h)
+            .map(|p| {
+                (0..self.nrows)
+                    .map(|b| self.half_rows[b * h + p].powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .collect()
     }
 
     /// Modal forces of sleeper forces `p_i` (upward on the rail), added to `out`:
@@ -549,18 +635,16 @@ impl ModalRail {
 }
 
 /// Sleepers `i0..i0 + B` of [`ModalRail::rows_at_sleepers`]: the sums of the even rows
-/// (`b` = 0, 2, …) into `even`, of the odd rows into `odd`, each from 0 in row order, over the
-/// first `rows` rows of `half_rows` (`⌈N/2⌉ = h` values a row) with the coordinates `y`.
+/// (`b` = 0, 2, …) and of the odd rows, each from 0 in row order, over the first `rows` rows
+/// of `half_rows` (`⌈N/2⌉ = h` values a row) with the coordinates `y`.
 #[inline(always)]
-fn seat_block<const B: usize>(
+fn seat_sums<const B: usize>(
     half_rows: &[f64],
     h: usize,
     rows: usize,
     y: &[f64],
     i0: usize,
-    even: &mut [f64],
-    odd: &mut [f64],
-) {
+) -> ([f64; B], [f64; B]) {
     let mut e = [0.0f64; B];
     let mut o = [0.0f64; B];
     let mut it = half_rows.chunks_exact(h).zip(y).take(rows);
@@ -577,8 +661,7 @@ fn seat_block<const B: usize>(
             o[k] += yo * ro[k];
         }
     }
-    even[i0..i0 + B].copy_from_slice(&e);
-    odd[i0..i0 + B].copy_from_slice(&o);
+    (e, o)
 }
 
 /// `out[k] = c·sin((k+1)θ)`, k = 0..len, by the Chebyshev recurrence with stride 4

@@ -10,6 +10,7 @@ use crate::physics::timedomain::config::DIVERGED_M;
 use crate::physics::timedomain::integrate;
 use crate::physics::timedomain::irregularity::Profile;
 use crate::physics::timedomain::rail::{shapes_many, ModalRail};
+use crate::physics::timedomain::seat::SeatMax;
 use crate::physics::vehicle::{Mat10, VehicleModel, NDOF, W0};
 use crate::G_ACCEL;
 
@@ -55,6 +56,12 @@ impl ContactModel {
             }
         }
     }
+}
+
+/// The largest of `v` (`−∞` when empty), as the record keeps it.
+#[inline(always)]
+fn largest(v: &[f64]) -> f64 {
+    v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// The half vehicle's lumped bodies (diagonal mass).
@@ -159,6 +166,14 @@ pub(super) struct System<'a> {
     /// Whether this step's seat loads are needed: on the regular layout with pads on rigid
     /// ground they are computed only for the record.
     seat_now: bool,
+    /// The largest seat load of this step (when `seat_now`), N.
+    seat_value: f64,
+    /// The pruned evaluation of the largest seat load on the regular layout with pads on
+    /// rigid ground ([`SeatMax`]).
+    seat_max: SeatMax,
+    /// Evaluate every seat load at every step instead (the reference of the pruned one).
+    #[cfg(test)]
+    seat_full: bool,
     /// Base-row coordinates of the pad extensions and their forces (regular layout).
     y: Vec<f64>,
     fb: Vec<f64>,
@@ -232,6 +247,10 @@ impl<'a> System<'a> {
             g: vec![0.0; rail.sleeper_count()],
             seat_from: 0,
             seat_now: true,
+            seat_value: f64::NEG_INFINITY,
+            seat_max: SeatMax::new(rail),
+            #[cfg(test)]
+            seat_full: false,
             y: vec![0.0; rail.base_rows()],
             fb: vec![0.0; rail.base_rows()],
             phi,
@@ -416,10 +435,12 @@ impl<'a> System<'a> {
         }
     }
 
-    /// The support forces on the modes (and the sleeper accelerations), added to `qa`; `g`
-    /// holds the pads' upward forces on the rail after it. On the regular layout with pads on
-    /// rigid ground, in the base rows, where `Φ_sᵀΦ_s` is diagonal
-    /// ([`ModalRail::diagonal`]): `O(M)` for the modes and `O(N²/2)` for the seat loads.
+    /// The support forces on the modes (and the sleeper accelerations), added to `qa`;
+    /// `seat_value` holds the step's largest seat load after it when `seat_now`. On the
+    /// regular layout with pads on rigid ground, in the base rows, where `Φ_sᵀΦ_s` is diagonal
+    /// ([`ModalRail::diagonal`]): `O(M)` for the modes, and the largest seat load by
+    /// [`SeatMax`] (the full `N²/2` product every few steps, a few sleeper pairs between);
+    /// elsewhere `g` holds every pad's upward force on the rail after it.
     #[inline(always)]
     fn support_forces(&mut self) {
         let rail = self.rail;
@@ -430,15 +451,18 @@ impl<'a> System<'a> {
         if let (None, Some(d)) = (sup.layer, rail.diagonal()) {
             rail.fold_combination(kp, &self.q, cp, &self.qd, &mut self.y);
             if self.seat_now {
-                rail.rows_at_sleepers(&self.y, &mut self.g, &mut self.scratch);
-                for g in self.g.iter_mut() {
-                    *g = -*g;
+                #[cfg(test)]
+                if self.seat_full {
+                    rail.rows_at_sleepers(&self.y, &mut self.g, &mut self.scratch);
+                    for g in self.g.iter_mut() {
+                        *g = -*g;
+                    }
+                    self.seat_value = largest(&self.g);
+                    return self.unfold_support(d);
                 }
+                self.seat_value = self.seat_max.largest(rail, &self.y);
             }
-            for ((f, &y), &db) in self.fb.iter_mut().zip(&self.y).zip(d) {
-                *f = -(db * y);
-            }
-            rail.unfold_add(&self.fb, &mut self.qa);
+            self.unfold_support(d);
             return;
         }
         for ((t, &q), &qd) in self.tmp.iter_mut().zip(&self.q).zip(&self.qd) {
@@ -461,7 +485,20 @@ impl<'a> System<'a> {
                 *g = -*g;
             }
         }
+        if self.seat_now {
+            self.seat_value = largest(&self.g);
+        }
         rail.add_modal_forces(&self.g, &mut self.qa, &mut self.scratch);
+    }
+
+    /// The pads' forces on the modes from the base-row coordinates `y` (regular layout, pads
+    /// on rigid ground, `d` = [`ModalRail::diagonal`]), added to `qa`.
+    #[inline(always)]
+    fn unfold_support(&mut self, d: &[f64]) {
+        for ((f, &y), &db) in self.fb.iter_mut().zip(&self.y).zip(d) {
+            *f = -(db * y);
+        }
+        self.rail.unfold_add(&self.fb, &mut self.qa);
     }
 
     /// The rail displacement at the observation point, m, at the time of the last
@@ -635,9 +672,9 @@ crate::numerics::lanes::widest! {
                 }
             }
             if sys.rail.support.is_some() {
-                // after accelerate, g holds the pads' upward forces on the rail
+                // after accelerate, seat_value holds the largest of the pads' upward forces
                 h.seat.push(if sys.seat_now {
-                    sys.g.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                    sys.seat_value
                 } else {
                     f64::NEG_INFINITY
                 });
@@ -657,6 +694,46 @@ mod tests {
     use super::*;
     use crate::physics::timedomain::rail;
     use crate::physics::timedomain::stability::stability_limit;
+
+    /// The recorded largest seat load of every step, pruned ([`SeatMax`]) against the full
+    /// product at every step: the same bits, over a run of two forces dropped onto a regular
+    /// rail from rest (a strong transient) and moving along it at 40 m/s, the record starting
+    /// after a lead-in.
+    #[test]
+    fn pruned_seat_loads_are_the_full_products_bits() {
+        let (l, n) = (30.0, 50);
+        let xs: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) * l / n as f64).collect();
+        let sup = rail::SupportDynamics {
+            pad_stiffness_n_per_m: 6e7,
+            pad_damping_n_s_per_m: 7.5e4,
+            layer: None,
+        };
+        let r = ModalRail::new(l, 6.6e6, 60.64, 3 * n, xs, Some(sup)).unwrap();
+        assert!(r.diagonal().is_some());
+        let (limit, _) = stability_limit(&r, None);
+        let run = |full: bool| {
+            let mut sys = System::new(
+                &r,
+                Loading::Forces(vec![-1e5, -8e4]),
+                vec![5.0, 7.5],
+                40.0,
+                0.0,
+                Profile::flat(0.0, 1.0),
+                (15.0, 0.0),
+                false,
+            );
+            sys.seat_full = full;
+            sys.record_seat_from(100);
+            sys.run(0.8 * limit, 20_000, false).unwrap()
+        };
+        let (pruned, full) = (run(false), run(true));
+        assert_eq!(pruned.seat.len(), full.seat.len());
+        for (k, (a, b)) in pruned.seat.iter().zip(&full.seat).enumerate() {
+            assert_eq!(a.to_bits(), b.to_bits(), "step {k}: {a} vs {b}");
+        }
+        assert!(full.seat[100..].iter().all(|v| v.is_finite() && *v > 0.0));
+        assert_eq!(pruned.rail, full.rail);
+    }
 
     /// The guard that is never skipped: a step beyond the stability limit (here 1.2 × the
     /// bound of a short supported rail under a constant force) grows without bound, and the

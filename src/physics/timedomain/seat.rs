@@ -1,0 +1,276 @@
+//! The largest rail seat load over the sleepers at each step, on the regular layout with
+//! pads on rigid ground, without the full `N²/2` product at every step.
+//!
+//! The seat loads are a linear map of the base-row coordinates `y`
+//! ([`ModalRail::rows_at_sleepers`]). Only their largest value is recorded, and it sits
+//! under a wheel: most sleepers are far below it. So the full product runs only every
+//! [`REFRESH`] steps (or when the bound below has grown loose); in between, a sleeper pair is
+//! evaluated only if it could hold the step's largest value. By Cauchy–Schwarz the value of
+//! sleeper `i` is at most its value at the last full product plus `‖H_i‖₂·‖y − y_ref‖₂`
+//! (`H_i` its row; the largest of these norms, [`ModalRail::seat_pair_norms`], serves every
+//! sleeper), widened by [`MARGIN`] for the round-off of both sums. The pairs are visited in
+//! the order of their values at the last full product, the pair that held the last step's
+//! largest value first, and the visit stops at the first pair whose bound is below the
+//! largest value evaluated: every later pair's bound is lower still. A pair is evaluated by
+//! the same sums in the same order as the full product ([`ModalRail::seat_pairs`]), so the
+//! value recorded is the full product's largest value, bit for bit (tested against it).
+
+use crate::physics::timedomain::rail::ModalRail;
+
+/// Steps between two full products.
+pub(super) const REFRESH: usize = 32;
+
+/// Relative widening of the bound: covers the round-off of the sums (about `N·ε` of
+/// `‖H_i‖·‖y‖`, below 1e-13 for any count the model accepts) many times over.
+const MARGIN: f64 = 1e-9;
+
+/// The state of the pruned evaluation of one run.
+#[derive(Debug, Clone)]
+pub(super) struct SeatMax {
+    /// The largest `‖H_p‖₂` over the sleeper pairs.
+    norm: f64,
+    /// The seat loads (upward on the rail) at the last full product.
+    g_ref: Vec<f64>,
+    /// The larger of each pair's two values in `g_ref`.
+    pair_ref: Vec<f64>,
+    /// The pairs by `pair_ref`, largest first.
+    order: Vec<usize>,
+    /// The coordinates of the last full product and their norm.
+    y_ref: Vec<f64>,
+    y_ref_norm: f64,
+    /// Steps since the last full product; `None` before the first.
+    since: Option<usize>,
+    /// The pair that held the last step's largest value.
+    arg: usize,
+    /// Pairs evaluated at the last step (every pair at a full product).
+    evaluated: usize,
+    /// Whether the last step evaluated more than a quarter of the pairs: the bound has grown
+    /// loose, and the next step runs the full product.
+    loose: bool,
+    scratch: Vec<f64>,
+}
+
+impl SeatMax {
+    pub(super) fn new(rail: &ModalRail) -> Self {
+        let n = rail.sleeper_count();
+        let h = n.div_ceil(2);
+        Self {
+            norm: rail.seat_pair_norms().into_iter().fold(0.0, f64::max),
+            g_ref: vec![0.0; n],
+            pair_ref: vec![0.0; h],
+            order: (0..h).collect(),
+            y_ref: vec![0.0; rail.base_rows()],
+            y_ref_norm: 0.0,
+            since: None,
+            arg: 0,
+            evaluated: 0,
+            loose: false,
+            scratch: Vec::new(),
+        }
+    }
+
+    /// Pairs evaluated at the last step (a full product counts every pair).
+    #[cfg(test)]
+    pub(super) fn evaluated(&self) -> usize {
+        self.evaluated
+    }
+
+    /// The largest seat load (upward on the rail, N) over the sleepers for the base-row
+    /// coordinates `y`: the bits of the largest value of the full product.
+    #[inline(always)]
+    pub(super) fn largest(&mut self, rail: &ModalRail, y: &[f64]) -> f64 {
+        let h = self.pair_ref.len();
+        if h == 0 {
+            return f64::NEG_INFINITY;
+        }
+        match self.since {
+            Some(s) if s + 1 < REFRESH && !self.loose => self.since = Some(s + 1),
+            _ => return self.refresh(rail, y),
+        }
+        // four partial sums of both squares (vectorised): a bound, not an output
+        let (mut d2, mut y2) = ([0.0; 4], [0.0; 4]);
+        let (a4, ar) = y.split_at(y.len() / 4 * 4);
+        let (b4, br) = self.y_ref.split_at(a4.len());
+        for (a, b) in a4.chunks_exact(4).zip(b4.chunks_exact(4)) {
+            for l in 0..4 {
+                let d = a[l] - b[l];
+                d2[l] += d * d;
+                y2[l] += a[l] * a[l];
+            }
+        }
+        for (l, (&a, &b)) in ar.iter().zip(br).enumerate() {
+            d2[l] += (a - b) * (a - b);
+            y2[l] += a * a;
+        }
+        let sum = |v: [f64; 4]| (v[0] + v[1]) + (v[2] + v[3]);
+        let reach = self.norm
+            * (sum(d2).sqrt() * (1.0 + MARGIN) + MARGIN * (sum(y2).sqrt() + self.y_ref_norm));
+        // the seat loads are the negated sums (upward on the rail)
+        let mut best = f64::NEG_INFINITY;
+        let mut arg = self.arg;
+        let mut take = |vals: &[(f64, f64)], ps: &[usize]| {
+            for (&(a, b), &p) in vals.iter().zip(ps) {
+                let v = (-a).max(-b);
+                if v > best || best.is_nan() {
+                    best = v;
+                    arg = p;
+                }
+            }
+            best
+        };
+        // the last step's largest and the first other pair, side by side
+        let mut next = self.order.iter().copied().filter(|&p| p != self.arg);
+        let mut evaluated = 1;
+        let mut best_now = match next.next() {
+            Some(p) => {
+                evaluated += 1;
+                take(&rail.seat_pairs(y, [self.arg, p]), &[self.arg, p])
+            }
+            None => take(&rail.seat_pairs(y, [self.arg]), &[self.arg]),
+        };
+        // then the others in order while their bound reaches the largest value
+        let pair_ref = &self.pair_ref;
+        let open = |p: usize, best: f64| pair_ref[p] + reach >= best || best.is_nan();
+        while let Some(p) = next.next() {
+            if !open(p, best_now) {
+                break;
+            }
+            evaluated += 1;
+            best_now = match next.next() {
+                Some(q) if open(q, best_now) => {
+                    evaluated += 1;
+                    take(&rail.seat_pairs(y, [p, q]), &[p, q])
+                }
+                _ => {
+                    let v = take(&rail.seat_pairs(y, [p]), &[p]);
+                    // the pair after p (if any) was below the bound: so is every later one
+                    self.arg = arg;
+                    self.evaluated = evaluated;
+                    self.loose = 4 * evaluated > h;
+                    return v;
+                }
+            };
+        }
+        self.arg = arg;
+        self.evaluated = evaluated;
+        self.loose = 4 * evaluated > h;
+        best_now
+    }
+
+    /// The full product: the new reference, and its largest value.
+    fn refresh(&mut self, rail: &ModalRail, y: &[f64]) -> f64 {
+        rail.rows_at_sleepers(y, &mut self.g_ref, &mut self.scratch);
+        let n = self.g_ref.len();
+        let mut best = f64::NEG_INFINITY;
+        for g in self.g_ref.iter_mut() {
+            *g = -*g;
+            best = best.max(*g);
+        }
+        for (p, r) in self.pair_ref.iter_mut().enumerate() {
+            *r = self.g_ref[p].max(self.g_ref[n - 1 - p]);
+        }
+        let pair_ref = &self.pair_ref;
+        self.order
+            .sort_unstable_by(|&a, &b| pair_ref[b].total_cmp(&pair_ref[a]));
+        self.arg = self.order[0];
+        self.y_ref.copy_from_slice(y);
+        self.y_ref_norm = y.iter().map(|v| v * v).sum::<f64>().sqrt();
+        self.since = Some(0);
+        self.evaluated = self.pair_ref.len();
+        self.loose = false;
+        best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::timedomain::rail::SupportDynamics;
+
+    fn regular_rail(n: usize) -> ModalRail {
+        let l = 0.6 * n as f64;
+        let xs: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) * l / n as f64).collect();
+        let sup = SupportDynamics {
+            pad_stiffness_n_per_m: 6e7,
+            pad_damping_n_s_per_m: 7.5e4,
+            layer: None,
+        };
+        let r = ModalRail::new(l, 6.6e6, 60.64, 3 * n, xs, Some(sup)).unwrap();
+        assert!(r.diagonal().is_some());
+        r
+    }
+
+    /// The full product's largest value, as the record kept it before the pruning.
+    fn full_largest(rail: &ModalRail, y: &[f64]) -> f64 {
+        let mut g = vec![0.0; rail.sleeper_count()];
+        rail.rows_at_sleepers(y, &mut g, &mut Vec::new());
+        g.iter().map(|v| -v).fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// Base-row coordinates of a load moving along the rail with a vibration on top: the
+    /// static-like part follows the load (a bump of a few rows' wavelengths), the rest
+    /// oscillates in every row.
+    fn moving_y(rail: &ModalRail, step: usize, vib: f64) -> Vec<f64> {
+        let rows = rail.base_rows();
+        let x = 0.2 + 0.6 * step as f64 / 400.0;
+        (0..rows)
+            .map(|b| {
+                let k = (b + 1) as f64;
+                let stat = -1e4 * (k * x).sin() / (1.0 + 0.05 * k * k);
+                let osc = vib * ((0.37 * k + 0.011 * step as f64 * k.sqrt()).sin());
+                stat + osc
+            })
+            .collect()
+    }
+
+    /// Every step's value is the full product's largest value, bit for bit, over long
+    /// smooth runs (few pairs evaluated between the full products), strongly vibrating ones,
+    /// and coordinates that jump at random (the bound loose: full products), for even and
+    /// odd counts.
+    #[test]
+    fn pruned_largest_is_the_full_products_bits() {
+        for n in [2, 3, 7, 20, 57, 91, 92] {
+            let rail = regular_rail(n);
+            for vib in [0.0, 30.0, 3e3] {
+                let mut s = SeatMax::new(&rail);
+                let mut evaluated = 0;
+                let steps = 600;
+                for step in 0..steps {
+                    let y = moving_y(&rail, step, vib);
+                    let v = s.largest(&rail, &y);
+                    assert_eq!(
+                        v.to_bits(),
+                        full_largest(&rail, &y).to_bits(),
+                        "N = {n}, vibration {vib}, step {step}"
+                    );
+                    evaluated += s.evaluated();
+                }
+                let h = n.div_ceil(2);
+                if n >= 57 && vib <= 30.0 {
+                    // the pruning acts: well under half of the pairs on average
+                    assert!(
+                        2 * evaluated < steps * h,
+                        "N = {n}, vibration {vib}: {evaluated} pairs in {steps} steps"
+                    );
+                }
+            }
+            // random jumps
+            let mut s = SeatMax::new(&rail);
+            let mut seed = 12345_u64;
+            for step in 0..200 {
+                let y: Vec<f64> = (0..rail.base_rows())
+                    .map(|_| {
+                        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+                        ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 1e4
+                    })
+                    .collect();
+                let v = s.largest(&rail, &y);
+                assert_eq!(
+                    v.to_bits(),
+                    full_largest(&rail, &y).to_bits(),
+                    "N = {n} step {step}"
+                );
+            }
+        }
+    }
+}
