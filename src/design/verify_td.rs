@@ -456,22 +456,31 @@ pub fn hann_kernel(segment: usize, sub: usize, half_bins: usize) -> Vec<f64> {
     let window: Vec<f64> = (0..segment)
         .map(|i| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / segment as f64).cos())
         .collect();
-    (0..=half_bins * sub)
-        .map(|m| {
-            let u = m as f64 / sub.max(1) as f64;
-            let (si, co) = (-2.0 * std::f64::consts::PI * u / segment as f64).sin_cos();
-            let (mut zr, mut zi) = (1.0, 0.0);
-            let (mut sr, mut sim) = (0.0, 0.0);
-            for &w in &window {
-                sr += w * zr;
-                sim += w * zi;
-                let nr = zr * co - zi * si;
-                zi = zr * si + zi * co;
-                zr = nr;
+    // four offsets side by side (independent recurrences, each with its own bits)
+    const SIDE: usize = 4;
+    let count = half_bins * sub + 1;
+    let mut out = Vec::with_capacity(count);
+    for m0 in (0..count).step_by(SIDE) {
+        let lanes = SIDE.min(count - m0);
+        let (mut si, mut co) = ([0.0; SIDE], [0.0; SIDE]);
+        for l in 0..lanes {
+            let u = (m0 + l) as f64 / sub.max(1) as f64;
+            (si[l], co[l]) = (-2.0 * std::f64::consts::PI * u / segment as f64).sin_cos();
+        }
+        let (mut zr, mut zi) = ([1.0; SIDE], [0.0; SIDE]);
+        let (mut sr, mut sim) = ([0.0; SIDE], [0.0; SIDE]);
+        for &w in &window {
+            for l in 0..SIDE {
+                sr[l] += w * zr[l];
+                sim[l] += w * zi[l];
+                let nr = zr[l] * co[l] - zi[l] * si[l];
+                zi[l] = zr[l] * si[l] + zi[l] * co[l];
+                zr[l] = nr;
             }
-            sr * sr + sim * sim
-        })
-        .collect()
+        }
+        out.extend((0..lanes).map(|l| sr[l] * sr[l] + sim[l] * sim[l]));
+    }
+    out
 }
 
 /// The expectation of the Welch estimate at the bins centred on the points `centres` of a

@@ -9,11 +9,36 @@ use crate::C64;
 /// In-place iterative radix-2 FFT of a power-of-two length: `X_k = Σ_n x_n e^{∓2πikn/P}`
 /// (`inverse = true` takes the `+` sign, without the `1/P`).
 pub fn fft_in_place(x: &mut [C64], inverse: bool) {
+    if x.len() < 2 {
+        return;
+    }
+    fft_with(x, &twiddles(x.len(), inverse));
+}
+
+/// The twiddles of a length-`n` transform ([`fft_in_place`]; `inverse` as there): the largest
+/// stage's `e^{∓2πik/n}`, `k < n/2`, each from one libm `cos` and `sin`. Computed once, they
+/// serve every transform of that length and direction ([`fft_with`]) with the same bits.
+pub fn twiddles(n: usize, inverse: bool) -> Vec<C64> {
+    let sign = if inverse { 1.0 } else { -1.0 };
+    (0..n / 2)
+        .map(|k| {
+            let a = sign * 2.0 * std::f64::consts::PI * k as f64 / n as f64;
+            C64::new(a.cos(), a.sin())
+        })
+        .collect()
+}
+
+/// [`fft_in_place`] with its twiddles `tw` ([`twiddles`] of `x.len()` and the direction):
+/// the same bits. Panics if `tw` is not of length `x.len()/2`.
+pub fn fft_with(x: &mut [C64], tw: &[C64]) {
     let n = x.len();
     if n < 2 {
         return;
     }
-    debug_assert!(n.is_power_of_two());
+    assert!(
+        n.is_power_of_two() && tw.len() == n / 2,
+        "fft_with: twiddles of another length"
+    );
     let bits = n.trailing_zeros();
     for i in 0..n {
         let j = i.reverse_bits() >> (usize::BITS - bits);
@@ -21,14 +46,7 @@ pub fn fft_in_place(x: &mut [C64], inverse: bool) {
             x.swap(i, j);
         }
     }
-    let sign = if inverse { 1.0 } else { -1.0 };
-    // twiddles of the largest stage; smaller stages take every (n/len)-th
-    let tw: Vec<C64> = (0..n / 2)
-        .map(|k| {
-            let a = sign * 2.0 * std::f64::consts::PI * k as f64 / n as f64;
-            C64::new(a.cos(), a.sin())
-        })
-        .collect();
+    // smaller stages take every (n/len)-th twiddle of the largest
     let mut len = 2;
     while len <= n {
         let half = len / 2;
@@ -49,6 +67,28 @@ pub fn fft_in_place(x: &mut [C64], inverse: bool) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// One set of twiddles serves many transforms of its length and direction with the bits
+    /// of each transform computing its own.
+    #[test]
+    fn shared_twiddles_are_each_transforms_own() {
+        for (n, inverse) in [(2usize, false), (64, false), (1024, true)] {
+            let tw = twiddles(n, inverse);
+            for s in 0..3 {
+                let x: Vec<C64> = (0..n)
+                    .map(|i| C64::new((i as f64 * 0.37 + s as f64).sin(), (i as f64 * 0.11).cos()))
+                    .collect();
+                let (mut a, mut b) = (x.clone(), x);
+                fft_in_place(&mut a, inverse);
+                fft_with(&mut b, &tw);
+                assert!(a
+                    .iter()
+                    .zip(&b)
+                    .all(|(p, q)| p.re.to_bits() == q.re.to_bits()
+                        && p.im.to_bits() == q.im.to_bits()));
+            }
+        }
+    }
 
     /// The FFT equals a direct DFT.
     #[test]

@@ -979,3 +979,54 @@ fn reference_positions_are_raised_to_convergence() {
     assert_eq!(value("psd_converged"), "true");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The Hann kernel, several offsets side by side, against one offset at a time by the same
+/// rotation recurrence (bit for bit) and against the direct sum `|Σ_i w_i e^{−2πiui/n}|²`
+/// with each phase from libm (to 1e-9 of the kernel's peak `(n/2)²`), for kernel lengths
+/// that fill the last group of offsets and that do not.
+#[test]
+fn hann_kernel_side_by_side_is_one_at_a_time() {
+    use sleeper_spacing::design::verify_td::hann_kernel;
+    for (seg, sub, half) in [
+        (256usize, 7usize, 4usize),
+        (64, 4, 3),
+        (4096, 3, 4),
+        (16, 1, 1),
+    ] {
+        let k = hann_kernel(seg, sub, half);
+        assert_eq!(k.len(), half * sub + 1);
+        let window: Vec<f64> = (0..seg)
+            .map(|i| 0.5 - 0.5 * (2.0 * PI * i as f64 / seg as f64).cos())
+            .collect();
+        for (m, &km) in k.iter().enumerate() {
+            let u = m as f64 / sub as f64;
+            let (si, co) = (-2.0 * PI * u / seg as f64).sin_cos();
+            let (mut zr, mut zi, mut sr, mut sim) = (1.0, 0.0, 0.0, 0.0);
+            for &w in &window {
+                sr += w * zr;
+                sim += w * zi;
+                let nr = zr * co - zi * si;
+                zi = zr * si + zi * co;
+                zr = nr;
+            }
+            assert_eq!(
+                km.to_bits(),
+                (sr * sr + sim * sim).to_bits(),
+                "seg {seg} m {m}"
+            );
+            // direct sum with exact phases
+            let (mut dr, mut di) = (0.0, 0.0);
+            for (i, &w) in window.iter().enumerate() {
+                let a = -2.0 * PI * u * i as f64 / seg as f64;
+                dr += w * a.cos();
+                di += w * a.sin();
+            }
+            let direct = dr * dr + di * di;
+            let scale = (seg as f64 / 2.0).powi(2);
+            assert!(
+                (km - direct).abs() <= 1e-9 * scale,
+                "seg {seg} m {m}: {km} vs {direct}"
+            );
+        }
+    }
+}

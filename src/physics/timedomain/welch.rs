@@ -5,7 +5,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::numerics::bands::{base_ten_centre, third_octave_edges, Edges};
-use crate::numerics::fft::fft_in_place;
+use crate::numerics::fft::{fft_with, twiddles};
 use crate::C64;
 
 /// Running sum of Welch segments for one signal: the estimate is the mean over every segment
@@ -50,6 +50,7 @@ impl Welch {
         let sw2: f64 = w.iter().map(|v| v * v).sum();
         let scale = 1.0 / (self.fs * sw2);
         let mut buf = vec![C64::new(0.0, 0.0); n];
+        let tw = twiddles(n, false);
         let mut start = 0;
         while start + n <= x.len() {
             let seg = &x[start..start + n];
@@ -57,7 +58,7 @@ impl Welch {
             for ((b, &v), &wi) in buf.iter_mut().zip(seg).zip(&w) {
                 *b = C64::new((v - mean) * wi, 0.0);
             }
-            fft_in_place(&mut buf, false);
+            fft_with(&mut buf, &tw);
             for (k, s) in self.sum.iter_mut().enumerate() {
                 let one_sided = if k == 0 || k == n / 2 { 1.0 } else { 2.0 };
                 *s += one_sided * buf[k].norm_sqr() * scale;
