@@ -6,6 +6,7 @@
 mod common;
 
 mod cancel;
+mod fd_reference;
 mod pattern_td;
 mod timedomain;
 mod verify_td;
