@@ -322,7 +322,7 @@ pub fn fd_on_welch_bins(
 
 /// [`fd_on_welch_bins`] with the transfer rows solved on a grid of step at most
 /// `rows_step_hz` and interpolated between (`0`: solved at every point of the fine grid, the
-/// exact reference of the interpolation; `tests/timedomain/timedomain.rs` compares the two).
+/// exact reference of the interpolation; `tests/timedomain/fd_reference.rs` compares the two).
 pub fn fd_on_welch_bins_rows_at(
     model: &Model,
     plan: &Plan,
