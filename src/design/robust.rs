@@ -39,9 +39,11 @@ use crate::design::objective::Evaluator;
 use crate::design::objective::PositionLayout;
 use crate::design::objective::RobustStats;
 use crate::design::objective::SampleStat;
+use crate::design::objective::Statistic;
 use crate::design::objective::DEFAULT_SAMPLES;
 use crate::design::objective::{stage_cars, worst_over_cars, worst_over_staged};
 use crate::error::Result;
+use crate::numerics::acoustics::to_db;
 use crate::physics::model::LoadCases;
 use crate::physics::model::Model;
 use crate::physics::model::Tolerance;
@@ -74,6 +76,19 @@ pub fn sample_statistic(stat: SampleStat, values: &[f64]) -> Option<f64> {
         SampleStat::P90 => quantile(values, 0.9)?,
         SampleStat::Worst => values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
     })
+}
+
+/// [`sample_statistic`] of the values of `statistic`: for a level in dB
+/// ([`Statistic::is_db`]) the mean is the energy mean `10·lg(Σ 10^{L/10}/n)`, the mean sound
+/// power (a mean of dB values would understate a spread of levels); the quantiles and the
+/// worst are those of the levels (a monotone map keeps the order). The energy mean of bounds
+/// bounds the energy mean of the values, as the mean does.
+pub fn sample_statistic_of(statistic: Statistic, stat: SampleStat, values: &[f64]) -> Option<f64> {
+    if statistic.is_db() && stat == SampleStat::Mean && !values.is_empty() {
+        let n = values.len() as f64;
+        return Some(crate::numerics::acoustics::db_sum(values.iter().copied()) - to_db(n));
+    }
+    sample_statistic(stat, values)
 }
 
 /// The objective of designs, worst over a fleet and over tolerance samples.
@@ -462,9 +477,10 @@ impl Robust {
                     frequency_hz: f64::NAN,
                     detail: "empty fleet".into(),
                 })?;
-        result.value = sample_statistic(stat, &samples).unwrap_or(nominal_value);
+        let statistic = self.env.statistic;
+        result.value = sample_statistic_of(statistic, stat, &samples).unwrap_or(nominal_value);
         result.worst_upper_bound = match bounds {
-            Some(b) if !b.is_empty() => sample_statistic(stat, &b),
+            Some(b) if !b.is_empty() => sample_statistic_of(statistic, stat, &b),
             _ if self.samples == 0 => nominal_bound,
             _ => None,
         };
@@ -475,7 +491,7 @@ impl Robust {
             nominal: nominal_value,
             sample_stat: stat,
             seed: self.env.seed,
-            mean: sample_statistic(SampleStat::Mean, &samples),
+            mean: sample_statistic_of(statistic, SampleStat::Mean, &samples),
             p10: quantile(&samples, 0.1),
             p50: quantile(&samples, 0.5),
             p90: quantile(&samples, 0.9),

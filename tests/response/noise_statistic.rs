@@ -459,3 +459,67 @@ fn layered_rough_model(sleepers: usize) -> Model {
     model.wheel_roughness = Some(crate::wheel_roughness::wheel());
     model
 }
+
+/// Tolerance samples under the noise statistic: the default `sample_stat = "mean"` is the
+/// energy mean of the samples' levels (the mean sound power), not the mean of the dB values,
+/// for the objective and for the reported mean; `p90` stays the level quantile; and the
+/// peak statistic keeps the arithmetic mean of its values.
+#[test]
+fn sample_mean_of_levels_is_an_energy_mean() {
+    use sleeper_spacing::design::objective::{SampleStat, Statistic};
+    use sleeper_spacing::design::robust::{quantile, Objective, Robust};
+    use sleeper_spacing::physics::model::Tolerance;
+    let mut model = Model::default();
+    model.layout.tolerance = Some(Tolerance {
+        position_mm: 30.0,
+        pad_stiffness_pct: 30.0,
+        ..Tolerance::default()
+    });
+    let base = Envelope {
+        vehicles: Vec::new(),
+        speeds_kmh: vec![80.0],
+        loads: vec!["AW3".into()],
+        samples: Some(3),
+        seed: 2,
+        ..envelope()
+    };
+    let noise = Envelope {
+        statistic: Statistic::SoundPowerA,
+        refine: false,
+        certify: Some(0.0),
+        ..base.clone()
+    };
+    let r = Robust::new(&model, &noise)
+        .unwrap()
+        .evaluate_count(91)
+        .unwrap();
+    let x = r.robust.expect("robust statistics");
+    assert_eq!(x.samples.len(), 3);
+    let energy = 10.0 * (x.samples.iter().map(|l| 10f64.powf(l / 10.0)).sum::<f64>() / 3.0).log10();
+    let arithmetic = x.samples.iter().sum::<f64>() / 3.0;
+    println!(
+        "levels {:?}: energy mean {energy}, mean of dB {arithmetic}",
+        x.samples
+    );
+    assert!((r.value - energy).abs() < 1e-12, "{} vs {energy}", r.value);
+    assert!((x.mean.unwrap() - energy).abs() < 1e-12);
+    assert!(energy > arithmetic, "the samples differ: {:?}", x.samples);
+    assert_eq!(x.p90, quantile(&x.samples, 0.9));
+    let p90 = Envelope {
+        sample_stat: SampleStat::P90,
+        ..noise
+    };
+    let r90 = Robust::new(&model, &p90)
+        .unwrap()
+        .evaluate_count(91)
+        .unwrap();
+    assert_eq!(r90.value, quantile(&x.samples, 0.9).unwrap());
+    // the peak statistic: the arithmetic mean of its values
+    let peak = Robust::new(&model, &base)
+        .unwrap()
+        .evaluate_count(91)
+        .unwrap();
+    let xp = peak.robust.unwrap();
+    let mean = xp.samples.iter().sum::<f64>() / 3.0;
+    assert!((peak.value - mean).abs() <= 1e-15 * mean);
+}

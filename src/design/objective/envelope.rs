@@ -45,7 +45,8 @@ pub struct Envelope {
     pub samples: Option<usize>,
     /// Seed of the tolerance samples (common random numbers across designs). Default 1.
     pub seed: u64,
-    /// The statistic over the samples that becomes the objective. Default the mean.
+    /// The statistic over the samples that becomes the objective. Default the mean (the
+    /// energy mean of the levels for a statistic in dB).
     pub sample_stat: SampleStat,
     /// Cars of the fleet envelope (`[[model.vehicles]]` names or presets,
     /// [`crate::physics::fleet`]): the objective is the worst over them. Default none: the

@@ -25,7 +25,8 @@ pub struct RobustStats {
     /// The value of each tolerance sample (worst over cars), in sample order; empty
     /// without samples.
     pub samples: Vec<f64>,
-    /// Mean and percentiles of `samples` (statistic's unit); `None` without samples.
+    /// Mean and percentiles of `samples` (statistic's unit; for a level in dB the mean is the
+    /// energy mean, `crate::design::robust::sample_statistic_of`); `None` without samples.
     pub mean: Option<f64>,
     pub p10: Option<f64>,
     pub p50: Option<f64>,

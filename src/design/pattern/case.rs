@@ -10,7 +10,7 @@ use crate::design::objective::PositionLayout;
 use crate::design::objective::{worst_over_cars, Evaluator};
 use crate::design::robust::quantile;
 use crate::design::robust::sample_count;
-use crate::design::robust::sample_statistic;
+use crate::design::robust::sample_statistic_of;
 use crate::design::robust::Objective as _;
 use crate::design::robust::Robust;
 use crate::error::{InvalidInput, Result};
@@ -283,7 +283,8 @@ impl<'a> PatternObjective<'a> {
             .collect::<Result<_>>()?;
         let stat = self.robust.envelope().sample_stat;
         Ok(PatternValue {
-            value: sample_statistic(stat, &samples).unwrap_or(nominal),
+            value: sample_statistic_of(self.robust.envelope().statistic, stat, &samples)
+                .unwrap_or(nominal),
             nominal,
             p10: quantile(&samples, 0.1),
             p50: quantile(&samples, 0.5),
