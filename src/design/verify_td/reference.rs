@@ -520,15 +520,14 @@ fn fd_chunk_interpolated(
     mc: &MultiCoupled,
     nodes: &[(f64, Option<f64>, f64)],
     speed: f64,
-    (fs, gr): (&[f64], &[f64]),
+    fine: (&[f64], &[f64]),
     wheel: Option<(&Spectrum, &InputFilter)>,
     c: &CoarseGrid,
     rows: &[[C64; 4]],
     j0: usize,
 ) -> Result<Vec<f64>> {
     let np = nodes.len();
-    let mut out = vec![0.0; fs.len()];
-    for (q, (&f, &g_r)) in fs.iter().zip(gr).enumerate() {
+    compose(mc, nodes, speed, fine, wheel, |q, p| {
         let d = ((j0 + q) as isize - c.j0) as usize;
         let (i, s) = (d / c.r, (d % c.r) as f64 / c.r as f64);
         // Catmull–Rom weights of the points i − 1 … i + 2 at s in [0, 1)
@@ -539,25 +538,14 @@ fn fd_chunk_interpolated(
             0.5 * (s + 4.0 * s2 - 3.0 * s3),
             0.5 * (-s2 + s3),
         ];
-        let omega = 2.0 * std::f64::consts::PI * f;
-        let g_w = wheel.map(|(w, fl)| fl.temporal_psd(w, f, speed));
-        for (p, node) in nodes.iter().enumerate() {
-            let mut t = [C64::new(0.0, 0.0); 4];
-            for (m, &wm) in wt.iter().enumerate() {
-                let row = &rows[(i - 1 + m) * np + p];
-                for (tj, rj) in t.iter_mut().zip(row) {
-                    *tj += rj * wm;
-                }
+        let mut t = [C64::new(0.0, 0.0); 4];
+        for (m, &wm) in wt.iter().enumerate() {
+            for (tj, rj) in t.iter_mut().zip(&rows[(i - 1 + m) * np + p]) {
+                *tj += rj * wm;
             }
-            let h = speed_transfer(&t, omega, speed, &mc.wheel_x[p]);
-            let mut g = h.norm_sqr() * g_r;
-            if let Some(gw) = g_w {
-                g += incoherent_gain(&t) * gw;
-            }
-            out[q] += finite_or_err(g, f, "rail displacement PSD")? * node.2;
         }
-    }
-    Ok(out)
+        t
+    })
 }
 
 /// The weighted sum over the car positions of `mc` (weights `nodes[p].2`, in position
@@ -568,33 +556,39 @@ fn fd_chunk(
     mc: &MultiCoupled,
     nodes: &[(f64, Option<f64>, f64)],
     speed: f64,
-    (fs, gr): (&[f64], &[f64]),
+    fine: (&[f64], &[f64]),
     wheel: Option<(&Spectrum, &InputFilter)>,
 ) -> Result<Vec<f64>> {
-    let mut ws = mc.workspace();
+    let np = nodes.len();
+    let rows = rows_chunk(mc, np, fine.0)?;
+    compose(mc, nodes, speed, fine, wheel, |q, p| rows[q * np + p])
+}
+
+/// The weighted sum of [`fd_chunk`] from the rows `row(q, p)` of position `p` at the `q`-th
+/// frequency: per frequency the positions in order, each `|H|²·G_r` (`H` the rows with the
+/// wheel phases at that frequency) plus the wheel roughness's `Σ_j|t_j|²·G_w`.
+fn compose(
+    mc: &MultiCoupled,
+    nodes: &[(f64, Option<f64>, f64)],
+    speed: f64,
+    (fs, gr): (&[f64], &[f64]),
+    wheel: Option<(&Spectrum, &InputFilter)>,
+    row: impl Fn(usize, usize) -> [C64; 4],
+) -> Result<Vec<f64>> {
     let mut out = vec![0.0; fs.len()];
-    let mut rows = Vec::with_capacity(W);
-    let load = &mc.loads[0];
-    lane_groups(fs, |k, omegas| {
-        mc.factor_lanes(&mut ws, omegas)?;
-        let a_w = omegas
-            .iter()
-            .map(|&w| Ok(vec![load.wheelset_receptance(w)?]))
-            .collect::<Result<Vec<Vec<Mat4>>>>()?;
+    for (q, (&f, &g_r)) in fs.iter().zip(gr).enumerate() {
+        // as lane_groups forms the angular frequency
+        let omega = 2.0 * std::f64::consts::PI * f;
+        let g_w = wheel.map(|(w, fl)| fl.temporal_psd(w, f, speed));
         for (p, node) in nodes.iter().enumerate() {
-            rows.clear();
-            mc.position_transfers_lanes(&mut ws, p, &a_w, &mut rows)?;
-            for (i, t) in rows.iter().enumerate() {
-                let h = speed_transfer(t, omegas[i], speed, &mc.wheel_x[p]);
-                let mut g = h.norm_sqr() * gr[k + i];
-                if let Some((w, fl)) = wheel {
-                    g += incoherent_gain(t) * fl.temporal_psd(w, fs[k + i], speed);
-                }
-                let g = finite_or_err(g, fs[k + i], "rail displacement PSD")?;
-                out[k + i] += g * node.2;
+            let t = row(q, p);
+            let h = speed_transfer(&t, omega, speed, &mc.wheel_x[p]);
+            let mut g = h.norm_sqr() * g_r;
+            if let Some(gw) = g_w {
+                g += incoherent_gain(&t) * gw;
             }
+            out[q] += finite_or_err(g, f, "rail displacement PSD")? * node.2;
         }
-        Ok(())
-    })?;
+    }
     Ok(out)
 }

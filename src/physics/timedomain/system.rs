@@ -695,20 +695,25 @@ mod tests {
     use crate::physics::timedomain::rail;
     use crate::physics::timedomain::stability::stability_limit;
 
+    /// A rail of length `l` m on `n` regular pads of stiffness `kp` N/m (damping 7.5e4 N·s/m)
+    /// on rigid ground, bending stiffness `ei` N·m², 60.64 kg/m, 3N modes.
+    fn pad_rail_ei(l: f64, n: usize, kp: f64, ei: f64) -> ModalRail {
+        let xs: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) * l / n as f64).collect();
+        let sup = rail::SupportDynamics {
+            pad_stiffness_n_per_m: kp,
+            pad_damping_n_s_per_m: 7.5e4,
+            layer: None,
+        };
+        ModalRail::new(l, ei, 60.64, 3 * n, xs, Some(sup)).unwrap()
+    }
+
     /// The recorded largest seat load of every step, pruned ([`SeatMax`]) against the full
     /// product at every step: the same bits, over a run of two forces dropped onto a regular
     /// rail from rest (a strong transient) and moving along it at 40 m/s, the record starting
     /// after a lead-in.
     #[test]
     fn pruned_seat_loads_are_the_full_products_bits() {
-        let (l, n) = (30.0, 50);
-        let xs: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) * l / n as f64).collect();
-        let sup = rail::SupportDynamics {
-            pad_stiffness_n_per_m: 6e7,
-            pad_damping_n_s_per_m: 7.5e4,
-            layer: None,
-        };
-        let r = ModalRail::new(l, 6.6e6, 60.64, 3 * n, xs, Some(sup)).unwrap();
+        let r = pad_rail_ei(30.0, 50, 6e7, 6.6e6);
         assert!(r.diagonal().is_some());
         let (limit, _) = stability_limit(&r, None);
         let run = |full: bool| {
@@ -740,14 +745,7 @@ mod tests {
     /// run fails naming the step instead of returning histories.
     #[test]
     pub(super) fn unstable_step_fails_naming_the_step() {
-        let (l, n) = (6.0, 10);
-        let xs: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) * l / n as f64).collect();
-        let sup = rail::SupportDynamics {
-            pad_stiffness_n_per_m: 5e7,
-            pad_damping_n_s_per_m: 7.5e4,
-            layer: None,
-        };
-        let r = ModalRail::new(l, 4.97e6, 60.64, 3 * n, xs, Some(sup)).unwrap();
+        let r = pad_rail_ei(6.0, 10, 5e7, 4.97e6);
         let (limit, _) = stability_limit(&r, None);
         let system = || {
             System::new(
