@@ -883,3 +883,56 @@ fn rail_observation_reference_matches_welch() {
         .any(|(a, b)| (a / b - 1.0).abs() > 1e-3);
     assert!(differ, "the fixed-point reference is the car-following one");
 }
+
+/// A plan's realisations share one grid and one set of harmonic amplitudes (computed at the
+/// first, `Plan::profile`): each realisation has the bits of `Profile::realise_filtered`
+/// computing its own, in any order, and realisations differ.
+#[test]
+fn plan_profiles_are_each_realisations_own() {
+    use sleeper_spacing::physics::contact_filter::InputFilter;
+    let mut model = Model::default();
+    model.layout.sleepers = 40;
+    let cfg = Config {
+        duration_s: 0.3,
+        seed: 9,
+        ..Config::default()
+    };
+    let plan = Plan::new(&model, &cfg).unwrap();
+    let v = cfg.speed_m_per_s;
+    let s_min = plan.wheel_x0[3];
+    let s_max = plan.wheel_x0[0] + v * (plan.steps as f64 + 1.0) * plan.dt;
+    let [f_lo, f_hi] = cfg.band_hz;
+    let own = |r: u64| {
+        Profile::realise_filtered(
+            &model.irregularity,
+            &InputFilter::NONE,
+            0.5 * f_lo / v,
+            2.0 * f_hi / v,
+            s_min,
+            s_max,
+            9,
+            r,
+        )
+        .unwrap()
+    };
+    for r in [2usize, 0, 1, 2] {
+        let a = plan.profile(r).unwrap();
+        let b = own(r as u64);
+        assert_eq!(
+            (a.s0.to_bits(), a.h.to_bits()),
+            (b.s0.to_bits(), b.h.to_bits())
+        );
+        assert!(
+            a.values.len() == b.values.len()
+                && a.values
+                    .iter()
+                    .zip(&b.values)
+                    .all(|(x, y)| x.to_bits() == y.to_bits()),
+            "realisation {r}"
+        );
+    }
+    assert_ne!(
+        plan.profile(0).unwrap().values,
+        plan.profile(1).unwrap().values
+    );
+}

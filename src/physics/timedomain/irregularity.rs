@@ -120,9 +120,56 @@ impl Profile {
     fn realise_stream(
         spectrum: &Spectrum,
         filter: &InputFilter,
+        n_band: (f64, f64),
+        s_range: (f64, f64),
+        rng: SplitMix64,
+    ) -> Result<Self> {
+        Ok(Harmonics::new(spectrum, filter, n_band, s_range)?.realise(rng))
+    }
+
+    /// `r(s)`, m, by 4-point Lagrange interpolation (clamped to the grid).
+    pub fn at(&self, s: f64) -> f64 {
+        let u = (s - self.s0) / self.h;
+        let last = self.values.len().saturating_sub(3) as f64;
+        let u = u.clamp(1.0, last.max(1.0));
+        let i = (u.floor() as usize).min(self.values.len().saturating_sub(3));
+        let t = u - i as f64;
+        let v = &self.values;
+        let (ym, y0, y1, y2) = (v[i - 1], v[i], v[i + 1], v[i + 2]);
+        // Lagrange weights on nodes −1, 0, 1, 2
+        let wm = -t * (t - 1.0) * (t - 2.0) / 6.0;
+        let w0 = (t + 1.0) * (t - 1.0) * (t - 2.0) / 2.0;
+        let w1 = -(t + 1.0) * t * (t - 2.0) / 2.0;
+        let w2 = (t + 1.0) * t * (t - 1.0) / 6.0;
+        wm * ym + w0 * y0 + w1 * y1 + w2 * y2
+    }
+}
+
+/// The grid and the harmonics' amplitudes of a realisation ([`Profile::realise_filtered`]),
+/// which do not depend on the phases: computed once, they serve every realisation of a
+/// plan ([`Harmonics::realise`]) with the bits of a realisation computing its own.
+#[derive(Debug, Clone)]
+pub struct Harmonics {
+    /// Grid step, m.
+    h: f64,
+    /// First grid point, m.
+    s0: f64,
+    /// Grid points kept.
+    need: usize,
+    /// FFT length (a power of two).
+    p: usize,
+    /// `A_i = √(2 S_n(n_i) Δn)` for the harmonics `1 ≤ i < p/2` inside the band, else `None`.
+    amps: Vec<Option<f64>>,
+}
+
+impl Harmonics {
+    /// The grid over `[s_min, s_max]` m and the amplitudes of the harmonics between `n_lo`
+    /// and `n_hi` cycle/m of `spectrum` filtered by `filter`.
+    pub fn new(
+        spectrum: &Spectrum,
+        filter: &InputFilter,
         (n_lo, n_hi): (f64, f64),
         (s_min, s_max): (f64, f64),
-        mut rng: SplitMix64,
     ) -> Result<Self> {
         if !(n_lo > 0.0 && n_hi > n_lo && n_hi.is_finite()) {
             return Err(InvalidInput::new(
@@ -151,40 +198,38 @@ impl Profile {
         let need = need_f as usize;
         let p = need.next_power_of_two().max(16);
         let dn = 1.0 / (p as f64 * h);
-        let mut c = vec![C64::new(0.0, 0.0); p];
-        for (i, ci) in c.iter_mut().enumerate().take(p / 2).skip(1) {
-            // draw the phase for every harmonic, so that the band does not shift the stream
-            let u = unit_complex(&mut rng);
-            let n = i as f64 * dn;
-            if n >= n_lo && n <= n_hi {
-                let a = (2.0 * filter.spatial_psd(spectrum, n) * dn).sqrt();
-                *ci = u * a;
-            }
-        }
-        fft_in_place(&mut c, true);
-        let s0 = s_min - 2.0 * h;
+        let amps = (0..p / 2)
+            .map(|i| {
+                let n = i as f64 * dn;
+                (i >= 1 && n >= n_lo && n <= n_hi)
+                    .then(|| (2.0 * filter.spatial_psd(spectrum, n) * dn).sqrt())
+            })
+            .collect();
         Ok(Self {
-            s0,
             h,
-            values: c.iter().take(need).map(|z| z.re).collect(),
+            s0: s_min - 2.0 * h,
+            need,
+            p,
+            amps,
         })
     }
 
-    /// `r(s)`, m, by 4-point Lagrange interpolation (clamped to the grid).
-    pub fn at(&self, s: f64) -> f64 {
-        let u = (s - self.s0) / self.h;
-        let last = self.values.len().saturating_sub(3) as f64;
-        let u = u.clamp(1.0, last.max(1.0));
-        let i = (u.floor() as usize).min(self.values.len().saturating_sub(3));
-        let t = u - i as f64;
-        let v = &self.values;
-        let (ym, y0, y1, y2) = (v[i - 1], v[i], v[i + 1], v[i + 2]);
-        // Lagrange weights on nodes −1, 0, 1, 2
-        let wm = -t * (t - 1.0) * (t - 2.0) / 6.0;
-        let w0 = (t + 1.0) * (t - 1.0) * (t - 2.0) / 2.0;
-        let w1 = -(t + 1.0) * t * (t - 2.0) / 2.0;
-        let w2 = (t + 1.0) * t * (t - 1.0) / 6.0;
-        wm * ym + w0 * y0 + w1 * y1 + w2 * y2
+    /// The realisation with the phases of `rng`: a phase drawn for every harmonic (so that
+    /// the band does not shift the stream), times its amplitude inside the band.
+    pub fn realise(&self, mut rng: SplitMix64) -> Profile {
+        let mut c = vec![C64::new(0.0, 0.0); self.p];
+        for (ci, a) in c.iter_mut().zip(&self.amps).take(self.p / 2).skip(1) {
+            let u = unit_complex(&mut rng);
+            if let Some(a) = a {
+                *ci = u * *a;
+            }
+        }
+        fft_in_place(&mut c, true);
+        Profile {
+            s0: self.s0,
+            h: self.h,
+            values: c.iter().take(self.need).map(|z| z.re).collect(),
+        }
     }
 }
 

@@ -4,10 +4,12 @@
 
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::OnceLock;
 
 use rayon::prelude::*;
 
 use crate::error::{Error, InvalidInput, Result};
+use crate::numerics::rng::SplitMix64;
 use crate::physics::contact::{contact_stiffness, hertz_constant_conical, hertz_stiffness};
 use crate::physics::contact_filter::InputFilter;
 use crate::physics::model::Model;
@@ -16,7 +18,7 @@ use crate::physics::timedomain::config::{
     Config, ContactLaw, Observation, Setting, Start, MAX_STEPS,
 };
 use crate::physics::timedomain::irregularity;
-use crate::physics::timedomain::irregularity::Profile;
+use crate::physics::timedomain::irregularity::{Harmonics, Profile, TAG_IRREGULARITY};
 use crate::physics::timedomain::rail::ModalRail;
 use crate::physics::timedomain::stability::{stability_limit, WheelPath};
 use crate::physics::timedomain::system::{Bodies, ContactModel, Histories, Loading, System};
@@ -115,6 +117,9 @@ pub struct Plan {
     filter: InputFilter,
     /// The wheels' roughness (MODEL.md §10), if the model gives one.
     wheel_roughness: Option<Spectrum>,
+    /// The rail profile's grid and amplitudes, the same for every realisation
+    /// ([`Plan::profile`]; computed at the first).
+    harmonics: OnceLock<Harmonics>,
 }
 
 impl Plan {
@@ -180,6 +185,7 @@ impl Plan {
             spectrum: model.irregularity.clone(),
             filter: crate::physics::contact::input_filter(model, c.payload_kg),
             wheel_roughness: model.wheel_roughness.clone(),
+            harmonics: OnceLock::new(),
         })
     }
 
@@ -223,16 +229,21 @@ impl Plan {
             return Ok(Profile::flat(s_min, s_max));
         }
         let [f_lo, f_hi] = self.config.band_hz;
-        Profile::realise_filtered(
-            &self.spectrum,
-            &self.filter,
-            0.5 * f_lo / v,
-            2.0 * f_hi / v,
-            s_min,
-            s_max,
-            self.config.seed,
-            r as u64,
-        )
+        // the realisation of `Profile::realise_filtered`, its amplitudes computed once
+        let harmonics = match self.harmonics.get() {
+            Some(h) => h,
+            None => {
+                let h = Harmonics::new(
+                    &self.spectrum,
+                    &self.filter,
+                    (0.5 * f_lo / v, 2.0 * f_hi / v),
+                    (s_min, s_max),
+                )?;
+                self.harmonics.get_or_init(|| h)
+            }
+        };
+        let stream = SplitMix64::stream(self.config.seed, r as u64, TAG_IRREGULARITY);
+        Ok(harmonics.realise(stream))
     }
 
     /// Simulate realisation `r`: time histories from `t = 0` (static state).
