@@ -43,7 +43,7 @@ use crate::design::objective::Statistic;
 use crate::design::objective::DEFAULT_SAMPLES;
 use crate::design::objective::{stage_cars, worst_over_cars, worst_over_staged};
 use crate::error::Result;
-use crate::numerics::acoustics::to_db;
+use crate::numerics::acoustics::{db_sum, to_db};
 use crate::physics::model::LoadCases;
 use crate::physics::model::Model;
 use crate::physics::model::Tolerance;
@@ -86,7 +86,7 @@ pub fn sample_statistic(stat: SampleStat, values: &[f64]) -> Option<f64> {
 pub fn sample_statistic_of(statistic: Statistic, stat: SampleStat, values: &[f64]) -> Option<f64> {
     if statistic.is_db() && stat == SampleStat::Mean && !values.is_empty() {
         let n = values.len() as f64;
-        return Some(crate::numerics::acoustics::db_sum(values.iter().copied()) - to_db(n));
+        return Some(db_sum(values.iter().copied()) - to_db(n));
     }
     sample_statistic(stat, values)
 }

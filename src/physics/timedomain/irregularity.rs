@@ -25,6 +25,11 @@ use crate::C64;
 /// Stream tag of the irregularity phases in [`SplitMix64::stream`].
 pub const TAG_IRREGULARITY: u64 = 0x1_7D;
 
+/// The phases' stream of the rail's realisation `sample` for `seed`.
+pub fn rail_stream(seed: u64, sample: u64) -> SplitMix64 {
+    SplitMix64::stream(seed, sample, TAG_IRREGULARITY)
+}
+
 /// Stream tags of the four wheels' roughness phases (MODEL.md §10), leading wheel first:
 /// each wheel its own stream, none the rail's.
 pub const TAG_WHEEL_ROUGHNESS: [u64; 4] = [0x1_7E1, 0x1_7E2, 0x1_7E3, 0x1_7E4];
@@ -93,8 +98,13 @@ impl Profile {
         seed: u64,
         sample: u64,
     ) -> Result<Self> {
-        let stream = SplitMix64::stream(seed, sample, TAG_IRREGULARITY);
-        Self::realise_stream(spectrum, filter, (n_lo, n_hi), (s_min, s_max), stream)
+        Self::realise_stream(
+            spectrum,
+            filter,
+            (n_lo, n_hi),
+            (s_min, s_max),
+            rail_stream(seed, sample),
+        )
     }
 
     /// Wheel `wheel`'s own roughness (MODEL.md §10; 0 the leading wheel), as

@@ -9,7 +9,6 @@ use std::sync::OnceLock;
 use rayon::prelude::*;
 
 use crate::error::{Error, InvalidInput, Result};
-use crate::numerics::rng::SplitMix64;
 use crate::physics::contact::{contact_stiffness, hertz_constant_conical, hertz_stiffness};
 use crate::physics::contact_filter::InputFilter;
 use crate::physics::model::Model;
@@ -18,7 +17,7 @@ use crate::physics::timedomain::config::{
     Config, ContactLaw, Observation, Setting, Start, MAX_STEPS,
 };
 use crate::physics::timedomain::irregularity;
-use crate::physics::timedomain::irregularity::{Harmonics, Profile, TAG_IRREGULARITY};
+use crate::physics::timedomain::irregularity::{Harmonics, Profile};
 use crate::physics::timedomain::rail::ModalRail;
 use crate::physics::timedomain::stability::{stability_limit, WheelPath};
 use crate::physics::timedomain::system::{Bodies, ContactModel, Histories, Loading, System};
@@ -242,8 +241,7 @@ impl Plan {
                 self.harmonics.get_or_init(|| h)
             }
         };
-        let stream = SplitMix64::stream(self.config.seed, r as u64, TAG_IRREGULARITY);
-        Ok(harmonics.realise(stream))
+        Ok(harmonics.realise(irregularity::rail_stream(self.config.seed, r as u64)))
     }
 
     /// Simulate realisation `r`: time histories from `t = 0` (static state).

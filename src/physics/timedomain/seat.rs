@@ -136,20 +136,17 @@ impl SeatMax {
                 break;
             }
             evaluated += 1;
-            best_now = match next.next() {
+            match next.next() {
                 Some(q) if open(q, best_now) => {
                     evaluated += 1;
-                    take(&rail.seat_pairs(y, [p, q]), &[p, q])
+                    best_now = take(&rail.seat_pairs(y, [p, q]), &[p, q]);
                 }
                 _ => {
-                    let v = take(&rail.seat_pairs(y, [p]), &[p]);
-                    // the pair after p (if any) was below the bound: so is every later one
-                    self.arg = arg;
-                    self.evaluated = evaluated;
-                    self.loose = 4 * evaluated > h;
-                    return v;
+                    // the pair after p (if any) is below the bound: so is every later one
+                    best_now = take(&rail.seat_pairs(y, [p]), &[p]);
+                    break;
                 }
-            };
+            }
         }
         self.arg = arg;
         self.evaluated = evaluated;
