@@ -5,6 +5,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod batch;
 mod cancel;
 mod fd_reference;
 mod pattern_td;

@@ -465,6 +465,14 @@ pub fn case_model(base: &Model, case: &TimeDomainCase) -> Result<Model> {
     Ok(model)
 }
 
+/// The realisations of one step loop when `jobs` cases of `realisations` each are checked
+/// side by side on `threads` threads: each case in as few loops as keep every thread busy
+/// (all its realisations in one loop when there are at least as many cases as threads).
+pub fn batch_for(realisations: usize, jobs: usize, threads: usize) -> usize {
+    let loops = threads.max(1).div_ceil(jobs.max(1));
+    realisations.div_ceil(loops).max(1)
+}
+
 /// Simulate one case on `base` (any count; the case's count and car are set here) and
 /// compare it with the frequency model. Everything that can refuse the case (the plan, the
 /// reference's car positions) is checked before the simulation. `progress` is called once
@@ -477,12 +485,27 @@ pub fn check_case(
     settings: &TimeDomainSettings,
     progress: &(dyn Fn() -> std::ops::ControlFlow<()> + Sync),
 ) -> Result<TimeDomainCheck> {
+    check_case_batched(base, envelope, case, settings, progress, 1)
+}
+
+/// [`check_case`] with its realisations simulated `batch` at a time, each batch in one step
+/// loop ([`Plan::run_rail_batched_until`]): for a caller that checks `jobs` cases side by
+/// side, [`batch_for`] keeps every thread busy with the fewest loops. The bits of
+/// [`check_case`] for every `batch`.
+pub fn check_case_batched(
+    base: &Model,
+    envelope: &Envelope,
+    case: &TimeDomainCase,
+    settings: &TimeDomainSettings,
+    progress: &(dyn Fn() -> std::ops::ControlFlow<()> + Sync),
+    batch: usize,
+) -> Result<TimeDomainCheck> {
     let model = case_model(base, case)?;
     let cfg = case_config(&model, envelope, case, settings)?;
     let load = model.load(&case.load)?.clone();
     let plan = Plan::new(&model, &cfg)?;
     check_fd_reference(&model, &plan, &load)?;
-    let res = plan.run_rail_until(progress)?;
+    let res = plan.run_rail_batched_until(progress, batch)?;
     for (&f, &g) in res.frequencies_hz.iter().zip(&res.rail_psd) {
         crate::physics::coupled::finite_or_err(g, f, "time-domain rail PSD")?;
     }

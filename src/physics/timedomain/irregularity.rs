@@ -138,21 +138,57 @@ impl Profile {
     }
 
     /// `r(s)`, m, by 4-point Lagrange interpolation (clamped to the grid).
+    #[inline(always)]
     pub fn at(&self, s: f64) -> f64 {
+        self.at_stencil(&self.stencil(s))
+    }
+
+    /// Where `s` falls on the grid and the Lagrange weights there: what [`Profile::at`]
+    /// computes before it reads the heights. Profiles on the same grid
+    /// ([`Profile::same_grid`]) share it.
+    #[inline(always)]
+    pub fn stencil(&self, s: f64) -> Stencil {
         let u = (s - self.s0) / self.h;
         let last = self.values.len().saturating_sub(3) as f64;
         let u = u.clamp(1.0, last.max(1.0));
         let i = (u.floor() as usize).min(self.values.len().saturating_sub(3));
         let t = u - i as f64;
-        let v = &self.values;
-        let (ym, y0, y1, y2) = (v[i - 1], v[i], v[i + 1], v[i + 2]);
         // Lagrange weights on nodes −1, 0, 1, 2
         let wm = -t * (t - 1.0) * (t - 2.0) / 6.0;
         let w0 = (t + 1.0) * (t - 1.0) * (t - 2.0) / 2.0;
         let w1 = -(t + 1.0) * t * (t - 2.0) / 2.0;
         let w2 = (t + 1.0) * t * (t - 1.0) / 6.0;
+        Stencil {
+            i,
+            w: [wm, w0, w1, w2],
+        }
+    }
+
+    /// The height at a [`Profile::stencil`] of this profile's grid: the bits of
+    /// [`Profile::at`].
+    #[inline(always)]
+    pub fn at_stencil(&self, st: &Stencil) -> f64 {
+        let (i, [wm, w0, w1, w2]) = (st.i, st.w);
+        let v = &self.values;
+        let (ym, y0, y1, y2) = (v[i - 1], v[i], v[i + 1], v[i + 2]);
         wm * ym + w0 * y0 + w1 * y1 + w2 * y2
     }
+
+    /// Whether `other` samples the same grid (first point, step and length, bit for bit), so
+    /// that a [`Profile::stencil`] of one serves the other.
+    pub fn same_grid(&self, other: &Profile) -> bool {
+        self.s0.to_bits() == other.s0.to_bits()
+            && self.h.to_bits() == other.h.to_bits()
+            && self.values.len() == other.values.len()
+    }
+}
+
+/// A point of a profile's grid: the node `i` at or below it and the 4-point Lagrange weights
+/// on the nodes `i − 1 … i + 2` ([`Profile::stencil`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stencil {
+    i: usize,
+    w: [f64; 4],
 }
 
 /// The grid and the harmonics' amplitudes of a realisation ([`Profile::realise_filtered`]),

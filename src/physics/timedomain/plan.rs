@@ -246,6 +246,20 @@ impl Plan {
 
     /// Simulate realisation `r`: time histories from `t = 0` (static state).
     pub fn simulate(&self, r: usize) -> Result<Histories> {
+        let mut h = self.simulate_batch(r..r + 1)?;
+        Ok(h.pop().unwrap_or_default())
+    }
+
+    /// Simulate the realisations `rs` in one step loop (they move alike: the points are
+    /// placed once per step for all of them), in order; each has the bits of
+    /// [`Plan::simulate`] alone.
+    pub fn simulate_batch(&self, rs: std::ops::Range<usize>) -> Result<Vec<Histories>> {
+        let mut systems = rs.map(|r| self.system(r)).collect::<Result<Vec<_>>>()?;
+        System::run_batch(&mut systems, self.dt, self.steps, self.config.record_energy)
+    }
+
+    /// The system of realisation `r` at its start.
+    fn system(&self, r: usize) -> Result<System<'_>> {
         let c = &self.config;
         let profile = self.profile(r)?;
         let point_speed = match c.setting {
@@ -272,9 +286,10 @@ impl Plan {
         if c.start == Start::Static {
             sys.set_static()?;
         }
-        // the analysis reads the seat loads after the lead-in only
+        // the analysis reads the largest seat load after the lead-in only
         sys.record_seat_from(self.lead_in_steps);
-        sys.run(self.dt, self.steps, c.record_energy)
+        sys.record_seat_running_max();
+        Ok(sys)
     }
 
     /// Analyse one realisation's histories (after the lead-in).
@@ -349,26 +364,57 @@ impl Plan {
         self.run_parts(progress, false)
     }
 
+    /// [`Plan::run_rail_until`] with the realisations simulated `batch` at a time, each
+    /// batch in one step loop ([`Plan::simulate_batch`]): fewer operations per realisation,
+    /// fewer tasks to run in parallel; for a caller that runs several plans side by side.
+    /// The bits of [`Plan::run_rail_until`] for every `batch`. `progress` is called after
+    /// each realisation (a batch's one after another); once it has returned `Break` no
+    /// batch starts any more.
+    pub fn run_rail_batched_until(
+        &self,
+        progress: &(dyn Fn() -> ControlFlow<()> + Sync),
+        batch: usize,
+    ) -> Result<RunResult> {
+        self.run_batches(progress, false, batch)
+    }
+
     fn run_parts(
         &self,
         progress: &(dyn Fn() -> ControlFlow<()> + Sync),
         full: bool,
     ) -> Result<RunResult> {
+        self.run_batches(progress, full, 1)
+    }
+
+    fn run_batches(
+        &self,
+        progress: &(dyn Fn() -> ControlFlow<()> + Sync),
+        full: bool,
+        batch: usize,
+    ) -> Result<RunResult> {
         let stopped = AtomicBool::new(false);
-        let results: Vec<(Analysis, Option<Histories>)> = (0..self.config.realisations)
+        let total = self.config.realisations;
+        let batch = batch.clamp(1, total.max(1));
+        let batches: Vec<Vec<(Analysis, Option<Histories>)>> = (0..total.div_ceil(batch))
             .into_par_iter()
-            .map(|r| {
+            .map(|b| {
                 if stopped.load(Ordering::Relaxed) {
                     return Err(Error::Cancelled);
                 }
-                let h = self.simulate(r)?;
-                let a = self.analyse_parts(&h, full);
-                if progress().is_break() {
-                    stopped.store(true, Ordering::Relaxed);
+                let first = b * batch;
+                let hs = self.simulate_batch(first..(first + batch).min(total))?;
+                let mut out = Vec::with_capacity(hs.len());
+                for (k, h) in hs.into_iter().enumerate() {
+                    let a = self.analyse_parts(&h, full);
+                    if progress().is_break() {
+                        stopped.store(true, Ordering::Relaxed);
+                    }
+                    out.push((a, (full && first + k == 0).then_some(h)));
                 }
-                Ok((a, (full && r == 0).then_some(h)))
+                Ok(out)
             })
             .collect::<Result<Vec<_>>>()?;
+        let results: Vec<(Analysis, Option<Histories>)> = batches.into_iter().flatten().collect();
         if stopped.load(Ordering::Relaxed) {
             return Err(Error::Cancelled);
         }

@@ -24,6 +24,16 @@ pub(super) const REFRESH: usize = 32;
 /// `‖H_i‖·‖y‖`, below 1e-13 for any count the model accepts) many times over.
 const MARGIN: f64 = 1e-9;
 
+/// The larger of `v` and `floor`, `v` when it is NaN (as the record keeps it).
+#[inline(always)]
+pub(super) fn above(v: f64, floor: f64) -> f64 {
+    if v >= floor || v.is_nan() {
+        v
+    } else {
+        floor
+    }
+}
+
 /// The state of the pruned evaluation of one run.
 #[derive(Debug, Clone)]
 pub(super) struct SeatMax {
@@ -48,6 +58,9 @@ pub(super) struct SeatMax {
     /// loose, and the next step runs the full product.
     loose: bool,
     scratch: Vec<f64>,
+    /// Steps that evaluated no pair, their bound below the floor.
+    #[cfg(test)]
+    pub(super) skipped: usize,
 }
 
 impl SeatMax {
@@ -66,6 +79,8 @@ impl SeatMax {
             evaluated: 0,
             loose: false,
             scratch: Vec::new(),
+            #[cfg(test)]
+            skipped: 0,
         }
     }
 
@@ -77,16 +92,54 @@ impl SeatMax {
 
     /// The largest seat load (upward on the rail, N) over the sleepers for the base-row
     /// coordinates `y`: the bits of the largest value of the full product.
-    #[inline(always)]
+    #[cfg(test)]
     pub(super) fn largest(&mut self, rail: &ModalRail, y: &[f64]) -> f64 {
+        self.largest_above(rail, y, f64::NEG_INFINITY)
+    }
+
+    /// The larger of `floor` and the largest seat load (upward on the rail, N) over the
+    /// sleepers for the base-row coordinates `y`: the bits of the larger of `floor` and the
+    /// full product's largest value. A run that keeps only the largest value of its record
+    /// passes the record's largest so far: a pair whose bound is below it is never
+    /// evaluated, and while no pair's bound reaches it the step evaluates none and keeps
+    /// its reference (no full product).
+    #[inline(always)]
+    pub(super) fn largest_above(&mut self, rail: &ModalRail, y: &[f64], floor: f64) -> f64 {
         let h = self.pair_ref.len();
         if h == 0 {
-            return f64::NEG_INFINITY;
+            return floor;
         }
-        match self.since {
-            Some(s) if s + 1 < REFRESH && !self.loose => self.since = Some(s + 1),
-            _ => return self.refresh(rail, y),
+        let Some(since) = self.since else {
+            return above(self.refresh(rail, y), floor);
+        };
+        let mut reach = None;
+        if floor > f64::NEG_INFINITY {
+            let r = self.reach(y);
+            reach = Some(r);
+            // the largest reference value is the first in order
+            if self.pair_ref[self.order[0]] + r < floor {
+                self.since = Some(since + 1);
+                self.evaluated = 0;
+                #[cfg(test)]
+                {
+                    self.skipped += 1;
+                }
+                return floor;
+            }
         }
+        if since + 1 < REFRESH && !self.loose {
+            self.since = Some(since + 1);
+        } else {
+            return above(self.refresh(rail, y), floor);
+        }
+        let reach = reach.unwrap_or_else(|| self.reach(y));
+        above(self.visit(rail, y, reach, floor), floor)
+    }
+
+    /// How far any seat load can have moved since the last full product: the largest row
+    /// norm times `‖y − y_ref‖₂`, widened for round-off.
+    #[inline(always)]
+    fn reach(&self, y: &[f64]) -> f64 {
         // four partial sums of both squares (vectorised): a bound, not an output
         let (mut d2, mut y2) = ([0.0; 4], [0.0; 4]);
         let (a4, ar) = y.split_at(y.len() / 4 * 4);
@@ -103,8 +156,14 @@ impl SeatMax {
             y2[l] += a * a;
         }
         let sum = |v: [f64; 4]| (v[0] + v[1]) + (v[2] + v[3]);
-        let reach = self.norm
-            * (sum(d2).sqrt() * (1.0 + MARGIN) + MARGIN * (sum(y2).sqrt() + self.y_ref_norm));
+        self.norm * (sum(d2).sqrt() * (1.0 + MARGIN) + MARGIN * (sum(y2).sqrt() + self.y_ref_norm))
+    }
+
+    /// The pruned visit of the pairs: the largest value of the pairs whose bound reaches
+    /// the larger of `floor` and the largest value evaluated.
+    #[inline(always)]
+    fn visit(&mut self, rail: &ModalRail, y: &[f64], reach: f64, floor: f64) -> f64 {
+        let h = self.pair_ref.len();
         // the seat loads are the negated sums (upward on the rail)
         let mut best = f64::NEG_INFINITY;
         let mut arg = self.arg;
@@ -130,7 +189,7 @@ impl SeatMax {
         };
         // then the others in order while their bound reaches the largest value
         let pair_ref = &self.pair_ref;
-        let open = |p: usize, best: f64| pair_ref[p] + reach >= best || best.is_nan();
+        let open = |p: usize, best: f64| pair_ref[p] + reach >= best.max(floor) || best.is_nan();
         while let Some(p) = next.next() {
             if !open(p, best_now) {
                 break;
@@ -267,6 +326,55 @@ mod tests {
                     full_largest(&rail, &y).to_bits(),
                     "N = {n} step {step}"
                 );
+            }
+        }
+    }
+
+    /// With a floor, each step's value is the larger of the floor and the full product's
+    /// largest value, bit for bit: floors above, below and at the value, a floor that rises
+    /// as a record's largest so far does (after the first peaks of a decaying vibration most
+    /// steps evaluate no pair), and a floor
+    /// that falls back to −∞ (the unfloored value again).
+    #[test]
+    fn floored_largest_is_the_larger_of_floor_and_the_full_product() {
+        for n in [3, 20, 91] {
+            let rail = regular_rail(n);
+            let mut s = SeatMax::new(&rail);
+            let mut record = f64::NEG_INFINITY;
+            let steps = 600;
+            for step in 0..steps {
+                let y = moving_y(&rail, step, 30.0);
+                let full = full_largest(&rail, &y);
+                let floor = match step % 5 {
+                    0 => f64::NEG_INFINITY,
+                    1 => full * (1.0 + 1e-12),
+                    2 => full,
+                    3 => full - 1e3,
+                    _ => record,
+                };
+                let v = s.largest_above(&rail, &y, floor);
+                assert_eq!(
+                    v.to_bits(),
+                    above(full, floor).to_bits(),
+                    "N = {n}, step {step}, floor {floor}"
+                );
+                record = above(full, record);
+            }
+            // a record's largest so far as the floor, every step, under a decaying vibration
+            // of a standing load: the first peaks set the record
+            let mut s = SeatMax::new(&rail);
+            let mut record = f64::NEG_INFINITY;
+            let shape = moving_y(&rail, 0, 0.0);
+            for step in 0..steps {
+                let t = step as f64;
+                let a = 1.0 + 0.1 * (-t / 150.0).exp() * (0.05 * t).sin();
+                let y: Vec<f64> = shape.iter().map(|v| a * v).collect();
+                let v = s.largest_above(&rail, &y, record);
+                record = above(full_largest(&rail, &y), record);
+                assert_eq!(v.to_bits(), record.to_bits(), "N = {n}, step {step}");
+            }
+            if n >= 20 {
+                assert!(2 * s.skipped > steps, "N = {n}: {} skipped", s.skipped);
             }
         }
     }

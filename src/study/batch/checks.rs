@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 
 use crate::design::pattern::{pattern_case, PatternCase};
-use crate::design::verify_td::{check_case, TimeDomainCase, TimeDomainCheck};
+use crate::design::verify_td::{batch_for, check_case_batched, TimeDomainCase, TimeDomainCheck};
 use crate::error::{Error, Result};
 use crate::physics::model::Model;
 use crate::study::analysis::{self, Checks};
@@ -234,6 +234,7 @@ fn simulate(
     let unique: Vec<usize> = (0..jobs.len()).filter(|&i| first(i)).collect();
     let missing = unique.iter().filter(|&&i| jobs[i].found.is_none()).count();
     progress.time_domain_start(study_index, missing * settings.realisations);
+    let batch = batch_for(settings.realisations, missing, rayon::current_num_threads());
     let step = || {
         progress.time_domain_step(study_index);
         if progress.cancelled() {
@@ -251,8 +252,9 @@ fn simulate(
             }
             stop_if_cancelled(progress)?;
             let line = &s.line_types[j.line];
-            let check = check_case(&j.model, &line.envelope, &j.case, settings, &step)
-                .map_err(|e| at_case(e, s, study_index, j.line, j.case.sleepers))?;
+            let check =
+                check_case_batched(&j.model, &line.envelope, &j.case, settings, &step, batch)
+                    .map_err(|e| at_case(e, s, study_index, j.line, j.case.sleepers))?;
             let file = TimeDomainCaseFile {
                 fingerprint: j.fingerprint.clone(),
                 line_type: line.name.clone(),

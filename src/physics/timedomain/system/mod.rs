@@ -8,9 +8,9 @@ use crate::error::{Error, Result};
 use crate::numerics::vector::{axpy, dot, dots};
 use crate::physics::timedomain::config::DIVERGED_M;
 use crate::physics::timedomain::integrate;
-use crate::physics::timedomain::irregularity::Profile;
+use crate::physics::timedomain::irregularity::{Profile, Stencil};
 use crate::physics::timedomain::rail::{shapes_many, ModalRail};
-use crate::physics::timedomain::seat::SeatMax;
+use crate::physics::timedomain::seat::{above, SeatMax};
 use crate::physics::vehicle::{Mat10, VehicleModel, NDOF, W0};
 use crate::G_ACCEL;
 
@@ -128,7 +128,9 @@ pub struct Histories {
     pub kinetic: Vec<f64>,
     /// The largest rail seat load over the sleepers at each step, N (the upward force of the
     /// pads on the rail, static load included; empty without supports). `−∞` at the steps
-    /// before the first one asked for (a plan's lead-in, which no analysis reads).
+    /// before the first one asked for (a plan's lead-in, which no analysis reads). A plan's
+    /// realisations ([`crate::physics::timedomain::Plan::simulate`]) record the largest of
+    /// the record so far instead: the same largest value, for less work.
     pub seat: Vec<f64>,
 }
 
@@ -166,8 +168,12 @@ pub(super) struct System<'a> {
     /// Whether this step's seat loads are needed: on the regular layout with pads on rigid
     /// ground they are computed only for the record.
     seat_now: bool,
-    /// The largest seat load of this step (when `seat_now`), N.
+    /// The largest seat load of this step (when `seat_now`), N; with `seat_running`, the
+    /// largest of the record so far.
     seat_value: f64,
+    /// Record the running largest seat load instead of each step's
+    /// ([`System::record_seat_running_max`]).
+    seat_running: bool,
     /// The pruned evaluation of the largest seat load on the regular layout with pads on
     /// rigid ground ([`SeatMax`]).
     seat_max: SeatMax,
@@ -177,12 +183,9 @@ pub(super) struct System<'a> {
     /// Base-row coordinates of the pad extensions and their forces (regular layout).
     y: Vec<f64>,
     fb: Vec<f64>,
-    /// Mode shapes at the moving points, `M` a row: the points (`x0`), then the
-    /// observation point.
-    phi: Vec<f64>,
-    /// Rail displacement at the points, then at the observation point (`phi · q`).
+    /// Rail displacement at the points, then at the observation point (`Φ · q`, `Φ` the
+    /// mode shapes of [`Placed`]).
     dotv: Vec<f64>,
-    thetas: Vec<f64>,
     force: Vec<f64>,
     w_at: Vec<f64>,
     delta: Vec<f64>,
@@ -216,8 +219,6 @@ impl<'a> System<'a> {
         } else {
             vec![0.0; m]
         };
-        let mut phi = vec![0.0; (np + 1) * m];
-        rail.shapes_at(obs.0, &mut phi[np * m..]);
         Self {
             rail,
             grav_q,
@@ -248,14 +249,13 @@ impl<'a> System<'a> {
             seat_from: 0,
             seat_now: true,
             seat_value: f64::NEG_INFINITY,
+            seat_running: false,
             seat_max: SeatMax::new(rail),
             #[cfg(test)]
             seat_full: false,
             y: vec![0.0; rail.base_rows()],
             fb: vec![0.0; rail.base_rows()],
-            phi,
             dotv: vec![0.0; np + 1],
-            thetas: Vec::with_capacity(np + 1),
             force: vec![0.0; np],
             w_at: vec![0.0; np],
             delta: vec![0.0; np],
@@ -272,6 +272,25 @@ impl<'a> System<'a> {
     /// Record the rail seat loads from step `n` on (`−∞` before it); the default is 0.
     pub(super) fn record_seat_from(&mut self, n: usize) {
         self.seat_from = n;
+    }
+
+    /// Record at each step the largest rail seat load of the record so far (from
+    /// [`System::record_seat_from`]'s step) instead of each step's own: the record's
+    /// largest value is the same bits, and on the regular layout with pads on rigid ground
+    /// a step whose loads cannot exceed it evaluates none ([`SeatMax::largest_above`]).
+    pub(super) fn record_seat_running_max(&mut self) {
+        self.seat_running = true;
+    }
+
+    /// What a step's largest seat load must exceed to be recorded: the record's largest so
+    /// far with [`System::record_seat_running_max`], else nothing.
+    #[inline(always)]
+    fn seat_floor(&self) -> f64 {
+        if self.seat_running {
+            self.seat_value
+        } else {
+            f64::NEG_INFINITY
+        }
     }
 
     pub(super) fn point_x(&self, j: usize, t: f64) -> f64 {
@@ -366,10 +385,11 @@ impl<'a> System<'a> {
         Ok(())
     }
 
-    /// Accelerations at time `t` from the current displacements and velocities (and the
-    /// mode shapes at the moving observation point at `t`, for [`System::observe`]).
+    /// Accelerations at time `t` from the current displacements and velocities, with the
+    /// moving points placed at `t` by `at` ([`Placed::place`] of a system that moves alike,
+    /// [`System::moves_alike`]).
     #[inline(always)]
-    pub(super) fn accelerate(&mut self, t: f64) {
+    pub(super) fn accelerate(&mut self, at: &Placed) {
         let rail = self.rail;
         let m = rail.modes;
         for ((a, &g), (&w2, &q)) in self
@@ -382,30 +402,15 @@ impl<'a> System<'a> {
         }
         self.support_forces();
         let np = self.x0.len();
-        self.thetas.clear();
-        for j in 0..np {
-            let x = self.point_x(j, t);
-            self.thetas.push(std::f64::consts::PI * x / rail.length_m);
-        }
-        if self.obs_speed != 0.0 {
-            let x = self.obs0 + self.obs_speed * t;
-            self.thetas.push(std::f64::consts::PI * x / rail.length_m);
-        }
-        let rows = self.thetas.len();
-        shapes_many(
-            rail.shape_scale(),
-            &self.thetas,
-            &mut self.phi[..rows * m],
-            m,
-        );
+        let phi = &at.phi;
         // the points and the observation point in one pass
-        dots(&self.phi, m, &self.q, &mut self.dotv);
+        dots(phi, m, &self.q, &mut self.dotv);
         self.w_at.copy_from_slice(&self.dotv[..np]);
         match &self.loading {
             Loading::Forces(f) => {
                 for (j, &fj) in f.iter().enumerate() {
                     self.force[j] = fj;
-                    axpy(fj, &self.phi[j * m..(j + 1) * m], &mut self.qa);
+                    axpy(fj, &phi[j * m..(j + 1) * m], &mut self.qa);
                 }
             }
             Loading::Vehicle {
@@ -413,16 +418,16 @@ impl<'a> System<'a> {
             } => {
                 let mut fv = bodies.gravity;
                 for j in 0..np {
-                    let mut r = self.profile.at(self.x0[j] + self.profile_speed * t);
+                    let mut r = self.profile.at_stencil(&at.rail[j]);
                     if let Some(w) = self.wheel_profiles.get(j) {
-                        r += w.at(self.profile_speed * t);
+                        r += w.at_stencil(&at.wheel[j]);
                     }
                     let d = r + self.w_at[j] - self.z[W0 + j];
                     let f = contact.force(d);
                     self.delta[j] = d;
                     self.force[j] = f;
                     fv[W0 + j] += f;
-                    axpy(-f, &self.phi[j * m..(j + 1) * m], &mut self.qa);
+                    axpy(-f, &phi[j * m..(j + 1) * m], &mut self.qa);
                 }
                 for (i, fvi) in fv.iter().enumerate() {
                     let mut s = *fvi;
@@ -435,8 +440,43 @@ impl<'a> System<'a> {
         }
     }
 
+    /// Whether `other` moves as this system does: the same rail, the same points at the
+    /// same speeds, the same observation point, the same kind of loading and profiles on the
+    /// same grids, so that one [`Placed`] serves both.
+    fn moves_alike(&self, other: &System<'_>) -> bool {
+        let bits = |a: &[f64], b: &[f64]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+        };
+        let vehicle = |s: &System<'_>| matches!(s.loading, Loading::Vehicle { .. });
+        std::ptr::eq(self.rail, other.rail)
+            && bits(&self.x0, &other.x0)
+            && bits(
+                &[
+                    self.point_speed,
+                    self.profile_speed,
+                    self.obs0,
+                    self.obs_speed,
+                ],
+                &[
+                    other.point_speed,
+                    other.profile_speed,
+                    other.obs0,
+                    other.obs_speed,
+                ],
+            )
+            && vehicle(self) == vehicle(other)
+            && self.profile.same_grid(&other.profile)
+            && self.wheel_profiles.len() == other.wheel_profiles.len()
+            && self
+                .wheel_profiles
+                .iter()
+                .zip(&other.wheel_profiles)
+                .all(|(a, b)| a.same_grid(b))
+    }
+
     /// The support forces on the modes (and the sleeper accelerations), added to `qa`;
-    /// `seat_value` holds the step's largest seat load after it when `seat_now`. On the
+    /// `seat_value` holds the step's largest seat load after it when `seat_now` (the
+    /// record's largest so far with [`System::record_seat_running_max`]). On the
     /// regular layout with pads on rigid ground, in the base rows, where `Φ_sᵀΦ_s` is diagonal
     /// ([`ModalRail::diagonal`]): `O(M)` for the modes, and the largest seat load by
     /// [`SeatMax`] (the full `N²/2` product every few steps, a few sleeper pairs between);
@@ -457,10 +497,11 @@ impl<'a> System<'a> {
                     for g in self.g.iter_mut() {
                         *g = -*g;
                     }
-                    self.seat_value = largest(&self.g);
+                    self.seat_value = above(largest(&self.g), self.seat_floor());
                     return self.unfold_support(d);
                 }
-                self.seat_value = self.seat_max.largest(rail, &self.y);
+                let floor = self.seat_floor();
+                self.seat_value = self.seat_max.largest_above(rail, &self.y, floor);
             }
             self.unfold_support(d);
             return;
@@ -486,7 +527,7 @@ impl<'a> System<'a> {
             }
         }
         if self.seat_now {
-            self.seat_value = largest(&self.g);
+            self.seat_value = above(largest(&self.g), self.seat_floor());
         }
         rail.add_modal_forces(&self.g, &mut self.qa, &mut self.scratch);
     }
@@ -620,155 +661,192 @@ impl<'a> System<'a> {
     /// Integrate `steps` steps of `dt` from the current state, recording every step
     /// ([`run_steps`], in the widest vector instructions the CPU has).
     pub(super) fn run(&mut self, dt: f64, steps: usize, record_energy: bool) -> Result<Histories> {
-        run_steps(self, dt, steps, record_energy)
+        let mut h = run_steps(std::slice::from_mut(self), dt, steps, record_energy)?;
+        Ok(h.pop().unwrap_or_default())
+    }
+
+    /// [`System::run`] of every system, in order: systems that all move alike
+    /// ([`System::moves_alike`], a plan's realisations) run in one step loop that places
+    /// the points once per step for all of them; each system's histories have the bits of
+    /// its own [`System::run`].
+    pub(super) fn run_batch(
+        systems: &mut [System<'_>],
+        dt: f64,
+        steps: usize,
+        record_energy: bool,
+    ) -> Result<Vec<Histories>> {
+        let alike = match systems.split_first() {
+            Some((lead, rest)) => rest.iter().all(|s| lead.moves_alike(s)),
+            None => true,
+        };
+        if alike {
+            return run_steps(systems, dt, steps, record_energy);
+        }
+        systems
+            .iter_mut()
+            .map(|s| s.run(dt, steps, record_energy))
+            .collect()
+    }
+}
+
+/// The moving points placed on the rail and on the profiles' grid at one time: what the
+/// systems of one step loop share ([`System::run_batch`]).
+pub(super) struct Placed {
+    thetas: Vec<f64>,
+    /// Mode shapes at the moving points, `M` a row: the points, then the observation point.
+    phi: Vec<f64>,
+    /// The rail profile's stencil under each point.
+    rail: Vec<Stencil>,
+    /// Each wheel's own roughness profile's stencil at the distance rolled.
+    wheel: Vec<Stencil>,
+}
+
+impl Placed {
+    /// Room for `lead`'s points, the observation point's shapes when it stands still.
+    fn new(lead: &System<'_>) -> Self {
+        let (np, m) = (lead.x0.len(), lead.rail.modes);
+        let mut phi = vec![0.0; (np + 1) * m];
+        lead.rail.shapes_at(lead.obs0, &mut phi[np * m..]);
+        Self {
+            thetas: Vec::with_capacity(np + 1),
+            phi,
+            rail: Vec::with_capacity(np),
+            wheel: Vec::with_capacity(np),
+        }
+    }
+
+    /// `lead`'s points (and moving observation point) at time `t`: their mode shapes and,
+    /// under a vehicle, their stencils on the rail profile and on each wheel's profile.
+    #[inline(always)]
+    fn place(&mut self, lead: &System<'_>, t: f64) {
+        let rail = lead.rail;
+        let m = rail.modes;
+        let np = lead.x0.len();
+        self.thetas.clear();
+        for j in 0..np {
+            let x = lead.point_x(j, t);
+            self.thetas.push(std::f64::consts::PI * x / rail.length_m);
+        }
+        if lead.obs_speed != 0.0 {
+            let x = lead.obs0 + lead.obs_speed * t;
+            self.thetas.push(std::f64::consts::PI * x / rail.length_m);
+        }
+        let rows = self.thetas.len();
+        shapes_many(
+            rail.shape_scale(),
+            &self.thetas,
+            &mut self.phi[..rows * m],
+            m,
+        );
+        if matches!(lead.loading, Loading::Vehicle { .. }) {
+            self.rail.clear();
+            for j in 0..np {
+                let s = lead.x0[j] + lead.profile_speed * t;
+                self.rail.push(lead.profile.stencil(s));
+            }
+            self.wheel.clear();
+            for w in &lead.wheel_profiles {
+                self.wheel.push(w.stencil(lead.profile_speed * t));
+            }
+        }
     }
 }
 
 crate::numerics::lanes::widest! {
-    /// [`System::run`]: the step loop with every kernel of the step inlined, compiled for
-    /// AVX2 when the CPU has it (the same IEEE operations in the same order as the baseline
-    /// copy, so the same bits).
+    /// [`System::run_batch`] of systems that move alike: the step loop with every kernel
+    /// of the step inlined, compiled for AVX2 when the CPU has it (the same IEEE operations
+    /// in the same order as the baseline copy, so the same bits). The points are placed
+    /// once per step ([`Placed`]) for every system.
     fn run_steps(
-        sys: &mut System<'_>,
+        systems: &mut [System<'_>],
         dt: f64,
         steps: usize,
         record_energy: bool,
-    ) -> Result<Histories> {
-        let np = sys.x0.len();
-        let vehicle = matches!(sys.loading, Loading::Vehicle { .. });
-        let mut h = Histories {
-            dt,
-            rail: Vec::with_capacity(steps + 1),
-            contact: vec![Vec::with_capacity(steps + 1); np],
-            wheel: vec![Vec::with_capacity(steps + 1); np],
-            under: vec![Vec::with_capacity(steps + 1); np],
-            loss_steps: vec![0; np],
-            energy: Vec::new(),
-            kinetic: Vec::new(),
-            seat: Vec::with_capacity(if sys.rail.support.is_some() {
-                steps + 1
-            } else {
-                0
-            }),
+    ) -> Result<Vec<Histories>> {
+        let Some(lead) = systems.first() else {
+            return Ok(Vec::new());
         };
-        sys.seat_now = sys.seat_from == 0;
-        sys.accelerate(0.0);
+        let mut at = Placed::new(lead);
+        let mut hs: Vec<Histories> = systems
+            .iter()
+            .map(|sys| {
+                let np = sys.x0.len();
+                Histories {
+                    dt,
+                    rail: Vec::with_capacity(steps + 1),
+                    contact: vec![Vec::with_capacity(steps + 1); np],
+                    wheel: vec![Vec::with_capacity(steps + 1); np],
+                    under: vec![Vec::with_capacity(steps + 1); np],
+                    loss_steps: vec![0; np],
+                    energy: Vec::new(),
+                    kinetic: Vec::new(),
+                    seat: Vec::with_capacity(if sys.rail.support.is_some() {
+                        steps + 1
+                    } else {
+                        0
+                    }),
+                }
+            })
+            .collect();
+        at.place(&systems[0], 0.0);
+        for sys in systems.iter_mut() {
+            sys.seat_now = sys.seat_from == 0;
+            sys.accelerate(&at);
+        }
         for n in 0..=steps {
             let t = n as f64 * dt;
             if n > 0 {
-                sys.seat_now = n >= sys.seat_from;
-                sys.step(dt, n == 1);
-                sys.accelerate(t);
-            }
-            let u = sys.observe();
-            sys.check_bounded(u, n, dt)?;
-            h.rail.push(u);
-            for j in 0..np {
-                h.contact[j].push(sys.force[j]);
-                h.under[j].push(sys.w_at[j]);
-                h.wheel[j].push(if vehicle { sys.z[W0 + j] } else { 0.0 });
-                if sys.force[j] <= 0.0 && vehicle {
-                    h.loss_steps[j] += 1;
+                at.place(&systems[0], t);
+                for sys in systems.iter_mut() {
+                    sys.seat_now = n >= sys.seat_from;
+                    sys.step(dt, n == 1);
+                    sys.accelerate(&at);
                 }
             }
-            if sys.rail.support.is_some() {
-                // after accelerate, seat_value holds the largest of the pads' upward forces
-                h.seat.push(if sys.seat_now {
-                    sys.seat_value
-                } else {
-                    f64::NEG_INFINITY
-                });
-            }
-            if record_energy {
-                let (e, k) = sys.energy();
-                h.energy.push(e);
-                h.kinetic.push(k);
+            for (sys, h) in systems.iter().zip(hs.iter_mut()) {
+                record(sys, h, n, dt, record_energy)?;
             }
         }
-        Ok(h)
+        Ok(hs)
     }
+}
+
+/// Step `n`'s values of `sys` into its histories `h` (after the bounded-state guard).
+#[inline(always)]
+fn record(
+    sys: &System<'_>,
+    h: &mut Histories,
+    n: usize,
+    dt: f64,
+    record_energy: bool,
+) -> Result<()> {
+    let vehicle = matches!(sys.loading, Loading::Vehicle { .. });
+    let u = sys.observe();
+    sys.check_bounded(u, n, dt)?;
+    h.rail.push(u);
+    for j in 0..sys.x0.len() {
+        h.contact[j].push(sys.force[j]);
+        h.under[j].push(sys.w_at[j]);
+        h.wheel[j].push(if vehicle { sys.z[W0 + j] } else { 0.0 });
+        if sys.force[j] <= 0.0 && vehicle {
+            h.loss_steps[j] += 1;
+        }
+    }
+    if sys.rail.support.is_some() {
+        // after accelerate, seat_value holds the largest of the pads' upward forces
+        h.seat.push(if sys.seat_now {
+            sys.seat_value
+        } else {
+            f64::NEG_INFINITY
+        });
+    }
+    if record_energy {
+        let (e, k) = sys.energy();
+        h.energy.push(e);
+        h.kinetic.push(k);
+    }
+    Ok(())
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::physics::timedomain::rail;
-    use crate::physics::timedomain::stability::stability_limit;
-
-    /// A rail of length `l` m on `n` regular pads of stiffness `kp` N/m (damping 7.5e4 N·s/m)
-    /// on rigid ground, bending stiffness `ei` N·m², 60.64 kg/m, 3N modes.
-    fn pad_rail_ei(l: f64, n: usize, kp: f64, ei: f64) -> ModalRail {
-        let xs: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) * l / n as f64).collect();
-        let sup = rail::SupportDynamics {
-            pad_stiffness_n_per_m: kp,
-            pad_damping_n_s_per_m: 7.5e4,
-            layer: None,
-        };
-        ModalRail::new(l, ei, 60.64, 3 * n, xs, Some(sup)).unwrap()
-    }
-
-    /// The recorded largest seat load of every step, pruned ([`SeatMax`]) against the full
-    /// product at every step: the same bits, over a run of two forces dropped onto a regular
-    /// rail from rest (a strong transient) and moving along it at 40 m/s, the record starting
-    /// after a lead-in.
-    #[test]
-    fn pruned_seat_loads_are_the_full_products_bits() {
-        let r = pad_rail_ei(30.0, 50, 6e7, 6.6e6);
-        assert!(r.diagonal().is_some());
-        let (limit, _) = stability_limit(&r, None);
-        let run = |full: bool| {
-            let mut sys = System::new(
-                &r,
-                Loading::Forces(vec![-1e5, -8e4]),
-                vec![5.0, 7.5],
-                40.0,
-                0.0,
-                Profile::flat(0.0, 1.0),
-                (15.0, 0.0),
-                false,
-            );
-            sys.seat_full = full;
-            sys.record_seat_from(100);
-            sys.run(0.8 * limit, 20_000, false).unwrap()
-        };
-        let (pruned, full) = (run(false), run(true));
-        assert_eq!(pruned.seat.len(), full.seat.len());
-        for (k, (a, b)) in pruned.seat.iter().zip(&full.seat).enumerate() {
-            assert_eq!(a.to_bits(), b.to_bits(), "step {k}: {a} vs {b}");
-        }
-        assert!(full.seat[100..].iter().all(|v| v.is_finite() && *v > 0.0));
-        assert_eq!(pruned.rail, full.rail);
-    }
-
-    /// The guard that is never skipped: a step beyond the stability limit (here 1.2 × the
-    /// bound of a short supported rail under a constant force) grows without bound, and the
-    /// run fails naming the step instead of returning histories.
-    #[test]
-    pub(super) fn unstable_step_fails_naming_the_step() {
-        let r = pad_rail_ei(6.0, 10, 5e7, 4.97e6);
-        let (limit, _) = stability_limit(&r, None);
-        let system = || {
-            System::new(
-                &r,
-                Loading::Forces(vec![-1e5]),
-                vec![2.9],
-                0.0,
-                0.0,
-                Profile::flat(0.0, 1.0),
-                (3.0, 0.0),
-                false,
-            )
-        };
-        let e = system()
-            .run(1.2 * limit, 200_000, false)
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("grew without bound at step") && e.contains("--dt"),
-            "{e}"
-        );
-        // and below the limit the same run is bounded
-        let h = system().run(0.999 * limit, 20_000, false).unwrap();
-        assert!(h.rail.iter().all(|u| u.abs() < 1e-2), "bounded");
-    }
-}
+mod tests;
