@@ -46,12 +46,29 @@ pub fn fft_with(x: &mut [C64], tw: &[C64]) {
             x.swap(i, j);
         }
     }
+    // the stages of up to BLOCK points touch only their aligned block: they run block by
+    // block, each block in cache; the butterflies are those of the stage-by-stage sweep and
+    // depend only on their own block's values, so the bits are the same
+    let block = n.min(BLOCK);
+    for chunk in x.chunks_mut(block) {
+        stages(chunk, (2, block), tw, n);
+    }
+    stages(x, (2 * block, n), tw, n);
+}
+
+/// Points whose early stages [`fft_with`] runs together (16 KiB of values).
+const BLOCK: usize = 1024;
+
+/// The radix-2 stages of lengths `from, 2·from, … ≤ to` over `x` (a whole number of
+/// stages' spans) of a length-`n` transform with the twiddles `tw`.
+#[inline(always)]
+fn stages(x: &mut [C64], (from, to): (usize, usize), tw: &[C64], n: usize) {
     // smaller stages take every (n/len)-th twiddle of the largest
-    let mut len = 2;
-    while len <= n {
+    let mut len = from;
+    while len <= to {
         let half = len / 2;
         let stride = n / len;
-        for start in (0..n).step_by(len) {
+        for start in (0..x.len()).step_by(len) {
             for k in 0..half {
                 let w = tw[k * stride];
                 let a = x[start + k];
@@ -87,6 +104,44 @@ mod tests {
                     .all(|(p, q)| p.re.to_bits() == q.re.to_bits()
                         && p.im.to_bits() == q.im.to_bits()));
             }
+        }
+    }
+
+    /// The early stages block by block give the bits of the stage-by-stage sweep over the
+    /// whole array, for lengths below, at and above the block, both directions.
+    #[test]
+    fn blocked_stages_are_the_sweeps_bits() {
+        let sweep = |x: &mut [C64], tw: &[C64]| {
+            let n = x.len();
+            let bits = n.trailing_zeros();
+            for i in 0..n {
+                let j = i.reverse_bits() >> (usize::BITS - bits);
+                if j > i {
+                    x.swap(i, j);
+                }
+            }
+            stages(x, (2, n), tw, n);
+        };
+        for (n, inverse) in [
+            (256usize, false),
+            (BLOCK, true),
+            (8 * BLOCK, false),
+            (32 * BLOCK, true),
+        ] {
+            let tw = twiddles(n, inverse);
+            let x: Vec<C64> = (0..n)
+                .map(|i| C64::new((i as f64 * 0.37).sin(), (i as f64 * 0.011).cos() - 0.3))
+                .collect();
+            let (mut a, mut b) = (x.clone(), x);
+            fft_with(&mut a, &tw);
+            sweep(&mut b, &tw);
+            assert!(
+                a.iter()
+                    .zip(&b)
+                    .all(|(p, q)| p.re.to_bits() == q.re.to_bits()
+                        && p.im.to_bits() == q.im.to_bits()),
+                "n = {n}"
+            );
         }
     }
 

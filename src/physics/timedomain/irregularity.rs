@@ -16,7 +16,7 @@
 //! platforms (not between thread counts).
 
 use crate::error::{InvalidInput, Result};
-use crate::numerics::fft::fft_in_place;
+use crate::numerics::fft::{fft_with, twiddles};
 use crate::numerics::rng::SplitMix64;
 use crate::physics::contact_filter::InputFilter;
 use crate::physics::spectra::Spectrum;
@@ -206,6 +206,8 @@ pub struct Harmonics {
     p: usize,
     /// `A_i = √(2 S_n(n_i) Δn)` for the harmonics `1 ≤ i < p/2` inside the band, else `None`.
     amps: Vec<Option<f64>>,
+    /// The inverse transform's twiddles ([`twiddles`] of `p`).
+    tw: Vec<C64>,
 }
 
 impl Harmonics {
@@ -257,6 +259,7 @@ impl Harmonics {
             need,
             p,
             amps,
+            tw: twiddles(p, true),
         })
     }
 
@@ -270,7 +273,7 @@ impl Harmonics {
                 *ci = u * *a;
             }
         }
-        fft_in_place(&mut c, true);
+        fft_with(&mut c, &self.tw);
         Profile {
             s0: self.s0,
             h: self.h,
