@@ -80,6 +80,9 @@ fn abs(z: C64) -> f64 {
     z.norm_sqr().sqrt()
 }
 
+/// A box's parameters `(p_a, p_b)` and wavenumbers `(n_a, n_b)` cycles/m.
+type Region = ((f64, f64), (f64, f64));
+
 /// The largest `|a + b·e^{iθ}|` over `θ ∈ [θ_c − w, θ_c + w]`, in closed form:
 /// `|a + b·e^{iθ}|² = |a|² + |b|² + 2|a||b|·cos(θ + arg b − arg a)`, largest where the
 /// cosine's argument is nearest a multiple of `2π`.
@@ -185,8 +188,9 @@ impl Scan<'_> {
                 continue;
             }
             splits += 1;
-            for (p, n) in children.into_iter().flatten().flatten() {
-                let b = self.box_bound(parent.l, parent.k, p, n, u_range);
+            let halves = children.unwrap_or([None, None]);
+            let bounded = self.halves_bounds(parent.l, parent.k, halves, u_range);
+            for ((p, n), b) in bounded.into_iter().flatten() {
                 if let Some((value, f, u)) = b.centre {
                     if value > best.0 {
                         best = (value, parent.l, f, u);
@@ -310,16 +314,45 @@ impl Scan<'_> {
         &self,
         l: usize,
         k: usize,
+        p: (f64, f64),
+        n: (f64, f64),
+        u_range: (f64, f64),
+    ) -> Bounded {
+        let dx = self.dx();
+        let hb = h_bound(&self.cubic(l, k), &dx, p, n);
+        self.box_bound_of(l, k, p, n, u_range, &hb)
+    }
+
+    /// [`Scan::box_bound`] of the halves of a box (grid interval `k` of load `l`, each half
+    /// its parameters and wavenumbers): the interval's cubic once, and the expansion or the
+    /// phases once where the halves share their parameters or their wavenumbers; each
+    /// half's bound has the bits of its own [`Scan::box_bound`].
+    fn halves_bounds(
+        &self,
+        l: usize,
+        k: usize,
+        halves: [Option<Region>; 2],
+        u_range: (f64, f64),
+    ) -> [Option<(Region, Bounded)>; 2] {
+        halves_h_bounds(&self.cubic(l, k), &self.dx(), halves)
+            .map(|h| h.map(|((p, n), hb)| ((p, n), self.box_bound_of(l, k, p, n, u_range, &hb))))
+    }
+
+    /// [`Scan::box_bound`] from the box's [`h_bound`] `hb`.
+    fn box_bound_of(
+        &self,
+        l: usize,
+        k: usize,
         (pa, pb): (f64, f64),
         (na, nb): (f64, f64),
         u_range: (f64, f64),
+        hb: &HBound,
     ) -> Bounded {
         let freqs = &self.ev.freqs;
         let (f0, f1) = (freqs[k], freqs[k + 1]);
         let at = |p: f64| if p >= 1.0 { f1 } else { f0 + p * (f1 - f0) };
         let (fa, fb) = (at(pa), at(pb));
         let fc = f0 + 0.5 * (pa + pb) * (f1 - f0);
-        let hb = h_bound(&self.cubic(l, k), &self.dx(), (pa, pb), (na, nb));
         let gw = self.box_input(l, fa, fb, na);
         // a wheel roughness's incoherent term (MODEL.md §10): `Σ_j|t_j|²` bounded by the rows'
         // change over the box, `G_w·w` by its majorant
@@ -389,6 +422,7 @@ fn wheel_box_input(
 /// coefficients `t0_j`, `t1_j` of `t_j(p_c + δp) = t0_j + t1_j·δp + t2_j·δp² + t3_j·δp³`,
 /// `e1_j` the bound of `|t_j − t0_j|` and `e2_j` of `|t_j − t0_j − t1_j·δp|` over
 /// `|δp| ≤ ρ`.
+#[derive(Clone, Copy)]
 struct Expansion {
     t0: [C64; 4],
     t1: [C64; 4],
@@ -539,19 +573,72 @@ struct HBound {
 /// - per bogie: `|t_1 + t_2·e^{i(dx_2 − dx_1)s}| + |t_3 + t_4·e^{i(dx_4 − dx_3)s}|`, each
 ///   maximised over its range in closed form ([`pair_max`]) with the rows at the centre,
 ///   plus `Σ_j` of the bound of `|t_j(p) − t0_j|`.
-fn h_bound(cu: &Cubic, dx: &[f64; 4], (pa, pb): (f64, f64), (na, nb): (f64, f64)) -> HBound {
+fn h_bound(cu: &Cubic, dx: &[f64; 4], p: (f64, f64), n: (f64, f64)) -> HBound {
+    h_bound_of(&expansion(cu, p), &phases(dx, n), dx, p, n)
+}
+
+/// The cubic's expansion about the middle of `[p_a, p_b]` ([`expand`]): what [`h_bound`]
+/// reads of the parameters alone.
+fn expansion(cu: &Cubic, (pa, pb): (f64, f64)) -> Expansion {
     let (pc, rho) = (0.5 * (pa + pb), 0.5 * (pb - pa));
-    // e2: the bound of |t − t0 − t1·δp| over |δp| ≤ ρ; e1: of |t − t0|
-    let Expansion { t0, t1, e1, e2 } = expand(cu, pc, rho);
-    let (c, r) = (PI * (na + nb), PI * (nb - na));
-    let e: [C64; 4] = std::array::from_fn(|j| {
+    expand(cu, pc, rho)
+}
+
+/// The wheels' phase factors `e^{i·dx_j·s_c}` at the middle of `[n_a, n_b]`: what
+/// [`h_bound`] reads of the wavenumbers alone.
+fn phases(dx: &[f64; 4], (na, nb): (f64, f64)) -> [C64; 4] {
+    let c = PI * (na + nb);
+    std::array::from_fn(|j| {
         // the leading wheel's offset is 0: its phase factor is 1 exactly
         if dx[j] == 0.0 {
             C64::new(1.0, 0.0)
         } else {
             C64::from_polar(1.0, dx[j] * c)
         }
-    });
+    })
+}
+
+/// [`h_bound`] of each half of a box, in order: the expansion or the phases computed once
+/// where the halves share their parameters or their wavenumbers (the same bits as each
+/// half's own [`h_bound`]).
+fn halves_h_bounds(
+    cu: &Cubic,
+    dx: &[f64; 4],
+    halves: [Option<Region>; 2],
+) -> [Option<(Region, HBound)>; 2] {
+    let same = |a: (f64, f64), b: (f64, f64)| {
+        a.0.to_bits() == b.0.to_bits() && a.1.to_bits() == b.1.to_bits()
+    };
+    // the last half's parameters and wavenumbers, with their expansion and phases
+    let mut memo: Option<(Region, Expansion, [C64; 4])> = None;
+    let mut out = [None, None];
+    for (slot, (p, n)) in out.iter_mut().zip(halves.into_iter().flatten()) {
+        let (x, e) = match &memo {
+            Some(((mp, mn), x, e)) => (
+                if same(*mp, p) { *x } else { expansion(cu, p) },
+                if same(*mn, n) { *e } else { phases(dx, n) },
+            ),
+            None => (expansion(cu, p), phases(dx, n)),
+        };
+        *slot = Some(((p, n), h_bound_of(&x, &e, dx, p, n)));
+        memo = Some(((p, n), x, e));
+    }
+    out
+}
+
+/// [`h_bound`] from its parameters' expansion `x` ([`expansion`] of `p`) and its
+/// wavenumbers' phases `e` ([`phases`] of `n`): two boxes that share either compute it once.
+fn h_bound_of(
+    x: &Expansion,
+    e: &[C64; 4],
+    dx: &[f64; 4],
+    (pa, pb): (f64, f64),
+    (na, nb): (f64, f64),
+) -> HBound {
+    let rho = 0.5 * (pb - pa);
+    // e2: the bound of |t − t0 − t1·δp| over |δp| ≤ ρ; e1: of |t − t0|
+    let Expansion { t0, t1, e1, e2 } = *x;
+    let (c, r) = (PI * (na + nb), PI * (nb - na));
     let zero = C64::new(0.0, 0.0);
     let (mut h0, mut h0s, mut h1) = (zero, zero, zero);
     let (mut sum_d2, mut sum_d1, mut sum_t1d, mut sum_t0) = (0.0, 0.0, 0.0, 0.0);
@@ -699,5 +786,51 @@ mod tests {
             sampled_max(&cu, &dx, p, n, 100),
         );
         assert!(hb <= s * 1.005, "{hb} against {s}");
+    }
+
+    /// The halves of a wavenumber split (shared parameters), of a frequency split (shared
+    /// wavenumbers, and clipped to other wavenumbers), one half left out, and both empty:
+    /// each half's bound has the bits of its own [`h_bound`], in order.
+    #[test]
+    fn halves_bounds_are_each_halfs_own() {
+        let (cu, dx) = resonant_interval();
+        let bits = |h: &HBound| {
+            let c = [
+                h.bound,
+                h.centre.re,
+                h.centre.im,
+                h.sum_t0,
+                h.centre_sq,
+                h.sq_bound,
+            ];
+            let s = [h.slack_phase, h.slack_rows];
+            c.iter().chain(&s).map(|v| v.to_bits()).collect::<Vec<_>>()
+        };
+        let cases: [[Option<Region>; 2]; 5] = [
+            [
+                Some(((0.2, 0.6), (59.1, 59.2))),
+                Some(((0.2, 0.6), (59.2, 59.3))),
+            ],
+            [
+                Some(((0.2, 0.4), (59.1, 59.3))),
+                Some(((0.4, 0.6), (59.1, 59.3))),
+            ],
+            [
+                Some(((0.2, 0.4), (59.1, 59.25))),
+                Some(((0.4, 0.6), (59.12, 59.3))),
+            ],
+            [None, Some(((0.4, 0.6), (59.1, 59.3)))],
+            [None, None],
+        ];
+        for halves in cases {
+            let got = halves_h_bounds(&cu, &dx, halves);
+            let want: Vec<_> = halves.iter().flatten().collect();
+            let got: Vec<_> = got.iter().flatten().collect();
+            assert_eq!(got.len(), want.len());
+            for ((region, hb), &&(p, n)) in got.into_iter().zip(&want) {
+                assert_eq!(*region, (p, n));
+                assert_eq!(bits(hb), bits(&h_bound(&cu, &dx, p, n)), "{p:?} {n:?}");
+            }
+        }
     }
 }
