@@ -385,8 +385,8 @@ impl<'a> System<'a> {
         Ok(())
     }
 
-    /// Accelerations at time `t` from the current displacements and velocities, with the
-    /// moving points placed at `t` by `at` ([`Placed::place`] of a system that moves alike,
+    /// Accelerations from the current displacements and velocities at the time the moving
+    /// points were placed in `at` ([`Placed::place`] of a system that moves alike,
     /// [`System::moves_alike`]).
     #[inline(always)]
     pub(super) fn accelerate(&mut self, at: &Placed) {
