@@ -4,6 +4,7 @@
 
 use std::ops::ControlFlow;
 
+use sleeper_spacing::design::verify_td::batch_for;
 use sleeper_spacing::physics::model::Model;
 use sleeper_spacing::physics::spectra::{Spectrum, ThirdOctaveBand};
 use sleeper_spacing::physics::timedomain::{Config, Plan};
@@ -64,4 +65,18 @@ fn batched_realisations_have_each_ones_own_bits() {
         .fold(f64::NEG_INFINITY, f64::max);
     assert_eq!(base.max_rail_seat_load_n, Some(largest));
     assert!(largest > 0.0);
+}
+
+/// A study's checks side by side: all of a case's realisations in one loop when there are
+/// at least as many cases as threads, else as many loops per case as keep the threads busy
+/// (never fewer than one realisation a loop).
+#[test]
+fn batches_keep_every_thread_busy() {
+    assert_eq!(batch_for(4, 12, 2), 4);
+    assert_eq!(batch_for(4, 2, 2), 4);
+    assert_eq!(batch_for(4, 1, 2), 2);
+    assert_eq!(batch_for(4, 1, 8), 1);
+    assert_eq!(batch_for(3, 1, 2), 2);
+    assert_eq!(batch_for(4, 3, 8), 2);
+    assert_eq!(batch_for(1, 0, 0), 1);
 }

@@ -14,6 +14,12 @@
 //! largest value evaluated: every later pair's bound is lower still. A pair is evaluated by
 //! the same sums in the same order as the full product ([`ModalRail::seat_pairs`]), so the
 //! value recorded is the full product's largest value, bit for bit (tested against it).
+//!
+//! A run that keeps only the largest value of its whole record (a plan's realisations)
+//! passes the record's largest so far as a floor ([`SeatMax::largest_above`]): the visit
+//! stops at the first pair whose bound is below the larger of the floor and the largest value
+//! evaluated, and a step whose largest bound is below the floor evaluates no pair and keeps
+//! its reference. The record's largest value keeps its bits.
 
 use crate::physics::timedomain::rail::ModalRail;
 
