@@ -14,6 +14,43 @@ fn env(speeds_kmh: Vec<f64>, certify: f64) -> Envelope {
     }
 }
 
+/// The certified worst case of count `n` of `model` on 70–80 km/h (grid 5 km/h, AW0 and
+/// AW3, `certify = 0.01`) against the brute force on 101 speeds 0.1 km/h apart
+/// (`certify = 0`): the bound at least the brute force and the value and at most 2 % above
+/// the value, the value at most 1 % below the brute force. `name` labels the messages.
+pub(crate) fn assert_certified_covers_brute_force(name: &str, model: &Model, n: usize) {
+    let fine: Vec<f64> = (0..=100).map(|i| 70.0 + 0.1 * i as f64).collect();
+    let brute = Evaluator::new(model, &env(fine, 0.0))
+        .unwrap()
+        .evaluate_count(n)
+        .unwrap()
+        .value;
+    let r = Evaluator::new(model, &env(vec![70.0, 75.0, 80.0], 0.01))
+        .unwrap()
+        .evaluate_count(n)
+        .unwrap();
+    let bound = r.worst_upper_bound.expect("a bound for the peak statistic");
+    eprintln!(
+        "{name} N={n}: brute {brute:e}, certified {:e}, bound {bound:e}",
+        r.value
+    );
+    assert!(
+        bound >= brute,
+        "{name}: bound {bound} below the brute force {brute}"
+    );
+    assert!(bound >= r.value, "{name}");
+    assert!(
+        bound <= r.value * 1.02,
+        "{name}: bound {bound} vs value {}",
+        r.value
+    );
+    assert!(
+        r.value >= brute * 0.99,
+        "{name}: value {} vs brute {brute}",
+        r.value
+    );
+}
+
 /// `(value, bound)` of count `n`.
 fn run(n: usize, e: &Envelope) -> (f64, Option<f64>) {
     let model = Model::default();

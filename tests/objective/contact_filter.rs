@@ -57,42 +57,5 @@ fn objective_reads_the_filtered_input() {
 /// 40 dB down) and so costs nothing in tightness here.
 #[test]
 fn certified_bound_covers_the_filtered_model() {
-    let model = filtered();
-    let env = |speeds_kmh: Vec<f64>, certify: f64| Envelope {
-        speeds_kmh,
-        loads: vec!["AW0".into(), "AW3".into()],
-        certify: Some(certify),
-        ..Envelope::default()
-    };
-    let n = 82;
-    let fine: Vec<f64> = (0..=100).map(|i| 70.0 + 0.1 * i as f64).collect();
-    let brute = Evaluator::new(&model, &env(fine, 0.0))
-        .unwrap()
-        .evaluate_count(n)
-        .unwrap()
-        .value;
-    let r = Evaluator::new(&model, &env(vec![70.0, 75.0, 80.0], 0.01))
-        .unwrap()
-        .evaluate_count(n)
-        .unwrap();
-    let bound = r.worst_upper_bound.expect("a bound for the peak statistic");
-    eprintln!(
-        "filtered N={n}: brute {brute:e}, certified {:e}, bound {bound:e}",
-        r.value
-    );
-    assert!(
-        bound >= brute,
-        "bound {bound} below the brute force {brute}"
-    );
-    assert!(bound >= r.value);
-    assert!(
-        bound <= r.value * 1.02,
-        "bound {bound} vs value {}",
-        r.value
-    );
-    assert!(
-        r.value >= brute * 0.99,
-        "value {} vs brute {brute}",
-        r.value
-    );
+    crate::certify::assert_certified_covers_brute_force("filtered", &filtered(), 82);
 }

@@ -85,47 +85,11 @@ fn objective_reads_the_wheel_term() {
 /// And with the rail smooth (Sato `A = 1e-40`: the wheel term alone) the same.
 #[test]
 fn certified_bound_covers_the_wheel_term() {
-    let env = |speeds_kmh: Vec<f64>, certify: f64| Envelope {
-        speeds_kmh,
-        loads: vec!["AW0".into(), "AW3".into()],
-        certify: Some(certify),
-        ..Envelope::default()
-    };
     let mut filtered = wheel_model();
     filtered.contact.filter = ContactFilter::IsotropicDisc;
     let mut smooth = wheel_model();
     smooth.irregularity = Spectrum::Sato { a: 1e-40 };
-    let n = 82;
     for (name, model) in [("filtered", filtered), ("wheel only", smooth)] {
-        let fine: Vec<f64> = (0..=100).map(|i| 70.0 + 0.1 * i as f64).collect();
-        let brute = Evaluator::new(&model, &env(fine, 0.0))
-            .unwrap()
-            .evaluate_count(n)
-            .unwrap()
-            .value;
-        let r = Evaluator::new(&model, &env(vec![70.0, 75.0, 80.0], 0.01))
-            .unwrap()
-            .evaluate_count(n)
-            .unwrap();
-        let bound = r.worst_upper_bound.expect("a bound for the peak statistic");
-        eprintln!(
-            "{name} N={n}: brute {brute:e}, certified {:e}, bound {bound:e}",
-            r.value
-        );
-        assert!(
-            bound >= brute,
-            "{name}: bound {bound} below the brute force {brute}"
-        );
-        assert!(bound >= r.value, "{name}");
-        assert!(
-            bound <= r.value * 1.02,
-            "{name}: bound {bound} vs value {}",
-            r.value
-        );
-        assert!(
-            r.value >= brute * 0.99,
-            "{name}: value {} vs brute {brute}",
-            r.value
-        );
+        crate::certify::assert_certified_covers_brute_force(name, &model, 82);
     }
 }

@@ -41,7 +41,14 @@ fn req(study: StudySpec, n: usize, kmh: f64, load: &str) -> NoiseRequest {
 }
 
 /// `∫_band ω²·G(f) df` by the trapezoid rule on the band's grid `fs` from a `psd` at `at`.
-fn band_velocity(model: &Model, n: usize, kmh: f64, load: &str, at: f64, fs: &[f64]) -> f64 {
+pub(crate) fn band_velocity(
+    model: &Model,
+    n: usize,
+    kmh: f64,
+    load: &str,
+    at: f64,
+    fs: &[f64],
+) -> f64 {
     let d = fs[1] - fs[0];
     let c = psd(&PsdRequest {
         model: model.clone(),

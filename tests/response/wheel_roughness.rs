@@ -6,7 +6,7 @@
 use std::f64::consts::PI;
 
 use nalgebra::{Matrix4, Vector4};
-use sleeper_spacing::api::{noise, psd, Grid, NoiseRequest, PsdRequest};
+use sleeper_spacing::api::{noise, NoiseRequest};
 use sleeper_spacing::design::decay::band_edges_hz;
 use sleeper_spacing::physics::coupled::Coupled;
 use sleeper_spacing::physics::model::{Layout, Model};
@@ -189,33 +189,7 @@ fn noise_velocities_take_the_wheel_term() {
     model.layout = Layout::new(50.0, n);
     let (lo, hi) = band_edges_hz(1000.0);
     let fs = band_grid((1000.0, lo, hi), df);
-    let band_velocity = |at: f64| -> f64 {
-        let c = psd(&PsdRequest {
-            model: model.clone(),
-            sleepers: n,
-            speed_kmh: kmh,
-            load: load.into(),
-            at_m: Some(at),
-            vehicle_at_m: None,
-            grid: Grid {
-                fmin_hz: Some(fs[0]),
-                fmax_hz: Some(fs[fs.len() - 1]),
-                df_hz: Some((fs[fs.len() - 1] - fs[0]) / (fs.len() - 1) as f64),
-                threads: None,
-            },
-        })
-        .unwrap();
-        let (d, m) = (fs[1] - fs[0], fs.len());
-        c.frequencies_hz
-            .iter()
-            .zip(&c.psd_m2_per_hz)
-            .enumerate()
-            .map(|(i, (&f, &g))| {
-                let w = if i == 0 || i + 1 == m { 0.5 } else { 1.0 };
-                w * d * (2.0 * PI * f).powi(2) * g
-            })
-            .sum()
-    };
+    let band_velocity = |at: f64| crate::noise::band_velocity(&model, n, kmh, load, at, &fs);
     let xv = model.vehicle_x();
     let wheels: f64 = model
         .vehicle
