@@ -182,13 +182,14 @@ impl Scan<'_> {
             let Some(parent) = heap.pop() else {
                 break;
             };
-            let children = self.split(&parent, u_range);
-            if splits >= CERT_MAX_SPLITS || children.is_none() {
-                done = done.max(parent.bound);
-                continue;
-            }
+            let halves = match self.split(&parent, u_range) {
+                Some(halves) if splits < CERT_MAX_SPLITS => halves,
+                _ => {
+                    done = done.max(parent.bound);
+                    continue;
+                }
+            };
             splits += 1;
-            let halves = children.unwrap_or([None, None]);
             let bounded = self.halves_bounds(parent.l, parent.k, halves, u_range);
             for ((p, n), b) in bounded.into_iter().flatten() {
                 if let Some((value, f, u)) = b.centre {
