@@ -83,22 +83,48 @@ fn abs(z: C64) -> f64 {
 /// A box's parameters `(p_a, p_b)` and wavenumbers `(n_a, n_b)` cycles/m.
 type Region = ((f64, f64), (f64, f64));
 
-/// The largest `|a + b·e^{iθ}|` over `θ ∈ [θ_c − w, θ_c + w]`, in closed form:
-/// `|a + b·e^{iθ}|² = |a|² + |b|² + 2|a||b|·cos(θ + arg b − arg a)`, largest where the
-/// cosine's argument is nearest a multiple of `2π`.
-fn pair_max(a: C64, b: C64, theta_c: f64, w: f64) -> f64 {
+/// The largest `|a + b·e^{iθ}|` over `θ ∈ [θ_c − w, θ_c + w]`, in closed form, from the
+/// phasor `rot = e^{iθ_c}` and `(cos w, sin w)`: `|a + b·e^{iθ}|² = |a|² + |b|² +
+/// 2|a||b|·cos(θ + arg b − arg a)`, largest where the cosine's argument is nearest a multiple
+/// of `2π`. With `e^{iψ} = ā·b·rot/(|a||b|)` at the centre (`ψ` reduced to `d = |ψ| ≤ π`,
+/// `cos d = Re`, `sin d = |Im|`), the range holds that multiple when `cos d ≥ cos w`; else
+/// the largest cosine is `cos(d − w) = cos d·cos w + sin d·sin w`, raised by `eps` (rad) for
+/// the rounding of the phases (`|Δcos| ≤ |Δθ|`). No inverse trigonometric function.
+fn pair_max(a: C64, b: C64, rot: C64, w: f64, (cw, sw): (f64, f64), eps: f64) -> f64 {
     let (ma, mb) = (abs(a), abs(b));
     if w >= PI || ma == 0.0 || mb == 0.0 {
         return ma + mb;
     }
-    let psi = theta_c + b.arg() - a.arg();
-    let d = (psi - 2.0 * PI * (psi / (2.0 * PI)).round()).abs();
-    if d <= w {
+    let z = a.conj() * b * rot;
+    let m = ma * mb;
+    let (x, y) = (z.re / m, z.im / m);
+    if x >= cw {
         return ma + mb;
     }
-    // 1e-12 rad below the nearest end: covers the rounding of the phases
-    let cos = (d - w - 1e-12).max(0.0).cos();
+    let cos = (x * cw + y.abs() * sw + eps).min(1.0);
     (ma * ma + mb * mb + 2.0 * ma * mb * cos).max(0.0).sqrt()
+}
+
+/// The wheel offsets `dx_j` (m, from the leading wheel) moved to the middle of the wheel
+/// span, `d_j = dx_j − ½(min dx + max dx)`: `|H|` does not change under a common phase
+/// `e^{−i·d̄·s}`, and the Taylor bound's second-order term `½r²Σ|t0_j|d_j²` is smallest
+/// about the middle (on the paper's car `Σd_j² = 165.0` m² against `Σdx_j² = 393.0` m²
+/// from the leading wheel). A symmetric car's offsets come in pairs `±d`.
+fn centred(dx: &[f64; 4]) -> [f64; 4] {
+    let (lo, hi) = dx
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
+            (l.min(x), h.max(x))
+        });
+    let mid = 0.5 * (lo + hi);
+    std::array::from_fn(|j| dx[j] - mid)
+}
+
+/// The rounding of the phases `d_j·s_c` (rad) at the wavenumber centre `s_c` rad/m: a few
+/// ulps of the largest argument (the product and the centre's sum), with a floor.
+fn phase_eps(d: &[f64; 4], c: f64) -> f64 {
+    let dmax = d.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    8.0 * f64::EPSILON * dmax * c.abs() + 1e-15
 }
 
 impl Scan<'_> {
@@ -564,16 +590,19 @@ struct HBound {
 
 /// An upper bound of `|H(p, n)| = |Σ_j t_j(p)·e^{i·dx_j·s}|`, `s = 2πn`, over the cubic's
 /// parameters `p ∈ [p_a, p_b]` and the wavenumbers `n ∈ [n_a, n_b]` cycles/m, `t_j` the
-/// cubic `cu` and `dx` the wheel offsets, m (ARCHITECTURE.md "The certified worst case"):
-/// the smaller of
+/// cubic `cu` and `dx` the wheel offsets, m (ARCHITECTURE.md "The certified worst case").
+/// `|H|` is the same with the [`centred`] offsets `d_j`, which the bound uses: the smaller of
 /// - second order in both: the cubic re-expanded exactly at the centre,
 ///   `t_j(p_c + δp) = t0_j + t1_j·δp + t2_j·δp² + t3_j·δp³`, and the phases about the
-///   centre `c`: `|H| ≤ max_corners |H_c + δs·H_s + δp·H_p| + ½r²·Σ|t0_j|dx_j²
-///   + ρr·Σ|t1_j||dx_j| + Σ_j(|t2_j|ρ² + |t3_j|ρ³)` (`ρ`, `r` the half-widths in `p` and
+///   centre `c`: `|H| ≤ max_corners |H_c + δs·H_s + δp·H_p| + ½r²·Σ|t0_j|d_j²
+///   + ρr·Σ|t1_j||d_j| + Σ_j(|t2_j|ρ² + |t3_j|ρ³)` (`ρ`, `r` the half-widths in `p` and
 ///   `s`; the affine part is convex, largest at a corner);
-/// - per bogie: `|t_1 + t_2·e^{i(dx_2 − dx_1)s}| + |t_3 + t_4·e^{i(dx_4 − dx_3)s}|`, each
+/// - per bogie: `|t_1 + t_2·e^{i(d_2 − d_1)s}| + |t_3 + t_4·e^{i(d_4 − d_3)s}|`, each
 ///   maximised over its range in closed form ([`pair_max`]) with the rows at the centre,
-///   plus `Σ_j` of the bound of `|t_j(p) − t0_j|`.
+///   plus `Σ_j` of the bound of `|t_j(p) − t0_j|`;
+///
+/// each raised by the phases' rounding ([`phase_eps`] times `Σ_j|t0_j|`, or inside the
+/// closed form).
 fn h_bound(cu: &Cubic, dx: &[f64; 4], p: (f64, f64), n: (f64, f64)) -> HBound {
     h_bound_of(&expansion(cu, p), &phases(dx, n), dx, p, n)
 }
@@ -585,18 +614,24 @@ fn expansion(cu: &Cubic, (pa, pb): (f64, f64)) -> Expansion {
     expand(cu, pc, rho)
 }
 
-/// The wheels' phase factors `e^{i·dx_j·s_c}` at the middle of `[n_a, n_b]`: what
-/// [`h_bound`] reads of the wavenumbers alone.
+/// The wheels' phase factors `e^{i·d_j·s_c}` at the middle of `[n_a, n_b]`, `d` the
+/// [`centred`] offsets: what [`h_bound`] reads of the wavenumbers alone. An offset that is
+/// the negative of an earlier one (a symmetric car) takes that one's conjugate, and an offset
+/// 0 the factor 1, exactly.
 fn phases(dx: &[f64; 4], (na, nb): (f64, f64)) -> [C64; 4] {
+    let d = centred(dx);
     let c = PI * (na + nb);
-    std::array::from_fn(|j| {
-        // the leading wheel's offset is 0: its phase factor is 1 exactly
-        if dx[j] == 0.0 {
-            C64::new(1.0, 0.0)
-        } else {
-            C64::from_polar(1.0, dx[j] * c)
+    let mut e = [C64::new(1.0, 0.0); 4];
+    for j in 0..4 {
+        if d[j] == 0.0 {
+            continue;
         }
-    })
+        e[j] = match (0..j).find(|&i| d[i].to_bits() == (-d[j]).to_bits()) {
+            Some(i) => e[i].conj(),
+            None => C64::from_polar(1.0, d[j] * c),
+        };
+    }
+    e
 }
 
 /// [`h_bound`] of each half of a box, in order: the expansion or the phases computed once
@@ -639,20 +674,22 @@ fn h_bound_of(
     let rho = 0.5 * (pb - pa);
     // e2: the bound of |t − t0 − t1·δp| over |δp| ≤ ρ; e1: of |t − t0|
     let Expansion { t0, t1, e1, e2 } = *x;
+    let d = centred(dx);
     let (c, r) = (PI * (na + nb), PI * (nb - na));
+    let eps = phase_eps(&d, c);
     let zero = C64::new(0.0, 0.0);
     let (mut h0, mut h0s, mut h1) = (zero, zero, zero);
     let (mut sum_d2, mut sum_d1, mut sum_t1d, mut sum_t0) = (0.0, 0.0, 0.0, 0.0);
     for j in 0..4 {
         let z = t0[j] * e[j];
         h0 += z;
-        h0s += z * C64::new(0.0, dx[j]);
+        h0s += z * C64::new(0.0, d[j]);
         h1 += t1[j] * e[j];
         let m0 = abs(t0[j]);
         sum_t0 += m0;
-        sum_d2 += m0 * dx[j] * dx[j];
-        sum_d1 += m0 * dx[j].abs();
-        sum_t1d += abs(t1[j]) * dx[j].abs();
+        sum_d2 += m0 * d[j] * d[j];
+        sum_d1 += m0 * d[j].abs();
+        sum_t1d += abs(t1[j]) * d[j].abs();
     }
     let corner = [1.0, -1.0]
         .iter()
@@ -661,13 +698,32 @@ fn h_bound_of(
             abs(h0 + z).max(abs(h0 - z))
         })
         .fold(0.0, f64::max);
-    let taylor = corner + 0.5 * r * r * sum_d2 + rho * r * sum_t1d + e2.iter().sum::<f64>();
-    let bogie = |i: usize, j: usize| {
-        let dd = dx[j] - dx[i];
-        pair_max(t0[i], t0[j], dd * c, dd.abs() * r) + e1[i] + e1[j]
+    // the phases' rounding moves |T0| by at most eps·Σ|t0_j|
+    let taylor =
+        corner + 0.5 * r * r * sum_d2 + rho * r * sum_t1d + e2.iter().sum::<f64>() + eps * sum_t0;
+    // per bogie: the half-width of its phase range and that range's cosine and sine, once
+    // for both bogies where their wheelbases are equal
+    let (w01, w23) = ((d[1] - d[0]).abs() * r, (d[3] - d[2]).abs() * r);
+    let sc = |w: f64| {
+        if w < PI {
+            let (s, c) = w.sin_cos();
+            (c, s)
+        } else {
+            (-1.0, 0.0)
+        }
+    };
+    let cs01 = sc(w01);
+    let cs23 = if w23.to_bits() == w01.to_bits() {
+        cs01
+    } else {
+        sc(w23)
+    };
+    let bogie = |i: usize, j: usize, w: f64, cs: (f64, f64)| {
+        let rot = e[j] * e[i].conj();
+        pair_max(t0[i], t0[j], rot, w, cs, 2.0 * eps) + e1[i] + e1[j]
     };
     HBound {
-        bound: taylor.min(bogie(0, 1) + bogie(2, 3)),
+        bound: taylor.min(bogie(0, 1, w01, cs01) + bogie(2, 3, w23, cs23)),
         centre: h0,
         sum_t0,
         slack_phase: r * sum_d1,
@@ -715,7 +771,8 @@ mod tests {
                     (a + b * C64::from_polar(1.0, th)).norm()
                 })
                 .fold(0.0, f64::max);
-            let got = pair_max(a, b, tc, w);
+            let (sw, cw) = w.sin_cos();
+            let got = pair_max(a, b, C64::from_polar(1.0, tc), w, (cw, sw), 1e-15);
             assert!(
                 got >= s * (1.0 - 1e-12),
                 "θc {tc}, w {w}: {got} < sampled {s}"
@@ -787,6 +844,64 @@ mod tests {
             sampled_max(&cu, &dx, p, n, 100),
         );
         assert!(hb <= s * 1.005, "{hb} against {s}");
+    }
+
+    /// The bound works with the offsets from the middle of the wheel span; `|H|` does not:
+    /// on a car with unequal wheelbases (no pairs `±d`) and at wavenumbers up to 2000
+    /// cycles/m (phase arguments near 10⁵ rad), the bound stays above a dense sampling of
+    /// `|H|` with the leading wheel's phase 1, and on a small box within 0.5 % of it; the
+    /// centre's `|H|` is the sampled model's at the centre.
+    #[test]
+    fn centred_offsets_bound_an_asymmetric_car() {
+        let (cu, _) = resonant_interval();
+        let dx = [0.0, -2.2, -12.0, -14.9];
+        let d = centred(&dx);
+        for (got, want) in d.iter().zip([7.45, 5.25, -4.55, -7.45]) {
+            assert!((got - want).abs() <= 1e-14, "{d:?}");
+        }
+        let boxes = [
+            ((0.0, 1.0), (54.0, 60.0)),
+            ((0.2, 0.6), (59.1, 59.12)),
+            ((0.39, 0.41), (59.1002, 59.1004)),
+            ((0.3, 0.5), (1999.9, 2000.0)),
+            ((0.39, 0.41), (1999.9502, 1999.9504)),
+        ];
+        for (i, (p, n)) in boxes.into_iter().enumerate() {
+            let hb = h_bound(&cu, &dx, p, n);
+            let s = sampled_max(&cu, &dx, p, n, 300);
+            assert!(hb.bound >= s, "{p:?} {n:?}: {} < {s}", hb.bound);
+            if i == 2 || i == 4 {
+                assert!(
+                    hb.bound <= s * 1.005,
+                    "{p:?} {n:?}: {} against {s}",
+                    hb.bound
+                );
+            }
+            let pc = 0.5 * (p.0 + p.1);
+            let nc = 0.5 * (n.0 + n.1);
+            let ph: [C64; 4] = std::array::from_fn(|j| C64::from_polar(1.0, dx[j] * 2.0 * PI * nc));
+            let want = cu.h2(pc, &ph).sqrt();
+            assert!(
+                (hb.centre.norm() - want).abs() <= 1e-9 * want,
+                "{p:?} {n:?}"
+            );
+        }
+    }
+
+    /// A symmetric car's phase factors come in conjugate pairs, exactly.
+    #[test]
+    fn symmetric_offsets_share_their_phases() {
+        let dx = [0.0, -2.5, -12.5, -15.0];
+        let d = centred(&dx);
+        assert_eq!(
+            d.map(f64::to_bits),
+            [7.5, 5.0, -5.0, -7.5].map(f64::to_bits)
+        );
+        let e = phases(&dx, (59.1, 59.2));
+        assert_eq!(e[3], e[0].conj());
+        assert_eq!(e[2], e[1].conj());
+        let c = PI * (59.1 + 59.2);
+        assert!((e[1] - C64::from_polar(1.0, 5.0 * c)).norm() <= 1e-12);
     }
 
     /// The halves of a wavenumber split (shared parameters), of a frequency split (shared
