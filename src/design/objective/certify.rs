@@ -573,7 +573,8 @@ impl Evaluator {
 struct HBound {
     /// At least `|H(p, n)|` everywhere in the box.
     bound: f64,
-    /// `H` at the box's centre.
+    /// `H` at the box's centre times the unit phase `e^{−i·d̄·s_c}` of the [`centred`] offsets
+    /// (only its modulus is read).
     centre: C64,
     /// `Σ_j |t_j(p_c)|`.
     sum_t0: f64,
