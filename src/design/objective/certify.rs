@@ -605,7 +605,8 @@ struct HBound {
 /// each raised by the phases' rounding ([`phase_eps`] times `Σ_j|t0_j|`, or inside the
 /// closed form).
 fn h_bound(cu: &Cubic, dx: &[f64; 4], p: (f64, f64), n: (f64, f64)) -> HBound {
-    h_bound_of(&expansion(cu, p), &phases(dx, n), dx, p, n)
+    let d = centred(dx);
+    h_bound_of(&expansion(cu, p), &phases(&d, n), &d, p, n)
 }
 
 /// The cubic's expansion about the middle of `[p_a, p_b]` ([`expand`]): what [`h_bound`]
@@ -616,11 +617,10 @@ fn expansion(cu: &Cubic, (pa, pb): (f64, f64)) -> Expansion {
 }
 
 /// The wheels' phase factors `e^{i·d_j·s_c}` at the middle of `[n_a, n_b]`, `d` the
-/// [`centred`] offsets: what [`h_bound`] reads of the wavenumbers alone. An offset that is
+/// [`centred`] offsets, m: what [`h_bound`] reads of the wavenumbers alone. An offset that is
 /// the negative of an earlier one (a symmetric car) takes that one's conjugate, and an offset
 /// 0 the factor 1, exactly.
-fn phases(dx: &[f64; 4], (na, nb): (f64, f64)) -> [C64; 4] {
-    let d = centred(dx);
+fn phases(d: &[f64; 4], (na, nb): (f64, f64)) -> [C64; 4] {
     let c = PI * (na + nb);
     let mut e = [C64::new(1.0, 0.0); 4];
     for j in 0..4 {
@@ -646,6 +646,7 @@ fn halves_h_bounds(
     let same = |a: (f64, f64), b: (f64, f64)| {
         a.0.to_bits() == b.0.to_bits() && a.1.to_bits() == b.1.to_bits()
     };
+    let d = centred(dx);
     // the last half's parameters and wavenumbers, with their expansion and phases
     let mut memo: Option<(Region, Expansion, [C64; 4])> = None;
     let mut out = [None, None];
@@ -653,31 +654,31 @@ fn halves_h_bounds(
         let (x, e) = match &memo {
             Some(((mp, mn), x, e)) => (
                 if same(*mp, p) { *x } else { expansion(cu, p) },
-                if same(*mn, n) { *e } else { phases(dx, n) },
+                if same(*mn, n) { *e } else { phases(&d, n) },
             ),
-            None => (expansion(cu, p), phases(dx, n)),
+            None => (expansion(cu, p), phases(&d, n)),
         };
-        *slot = Some(((p, n), h_bound_of(&x, &e, dx, p, n)));
+        *slot = Some(((p, n), h_bound_of(&x, &e, &d, p, n)));
         memo = Some(((p, n), x, e));
     }
     out
 }
 
-/// [`h_bound`] from its parameters' expansion `x` ([`expansion`] of `p`) and its
-/// wavenumbers' phases `e` ([`phases`] of `n`): two boxes that share either compute it once.
+/// [`h_bound`] from its parameters' expansion `x` ([`expansion`] of `p`), its
+/// wavenumbers' phases `e` ([`phases`] of `n`) and the [`centred`] offsets `d`, m: two boxes
+/// that share either compute it once.
 fn h_bound_of(
     x: &Expansion,
     e: &[C64; 4],
-    dx: &[f64; 4],
+    d: &[f64; 4],
     (pa, pb): (f64, f64),
     (na, nb): (f64, f64),
 ) -> HBound {
     let rho = 0.5 * (pb - pa);
     // e2: the bound of |t − t0 − t1·δp| over |δp| ≤ ρ; e1: of |t − t0|
     let Expansion { t0, t1, e1, e2 } = *x;
-    let d = centred(dx);
     let (c, r) = (PI * (na + nb), PI * (nb - na));
-    let eps = phase_eps(&d, c);
+    let eps = phase_eps(d, c);
     let zero = C64::new(0.0, 0.0);
     let (mut h0, mut h0s, mut h1) = (zero, zero, zero);
     let (mut sum_d2, mut sum_d1, mut sum_t1d, mut sum_t0) = (0.0, 0.0, 0.0, 0.0);
@@ -705,6 +706,7 @@ fn h_bound_of(
     // per bogie: the half-width of its phase range and that range's cosine and sine, once
     // for both bogies where their wheelbases are equal
     let (w01, w23) = ((d[1] - d[0]).abs() * r, (d[3] - d[2]).abs() * r);
+    // (from π on, pair_max returns |a| + |b| without reading the cosine and sine)
     let sc = |w: f64| {
         if w < PI {
             let (s, c) = w.sin_cos();
@@ -898,7 +900,7 @@ mod tests {
             d.map(f64::to_bits),
             [7.5, 5.0, -5.0, -7.5].map(f64::to_bits)
         );
-        let e = phases(&dx, (59.1, 59.2));
+        let e = phases(&d, (59.1, 59.2));
         assert_eq!(e[3], e[0].conj());
         assert_eq!(e[2], e[1].conj());
         let c = PI * (59.1 + 59.2);
