@@ -708,10 +708,17 @@ pub fn shapes_many(c: f64, thetas: &[f64], out: &mut [f64], m: usize) {
         for p in 0..np {
             (t[p], prev[p], cur[p]) = stride4_start(pts[p]);
         }
-        let full = m / 4;
-        for blk in 0..full {
+        // each point's row split once into blocks of four and the rest; the loop over the
+        // points keeps its run-time count (so the compiler vectorises each point's four
+        // lanes, not the points of one lane)
+        let mut rows: [(&mut [[f64; 4]], &mut [f64]); MAX_POINTS] =
+            std::array::from_fn(|_| (&mut [][..], &mut [][..]));
+        for (slot, row) in rows.iter_mut().zip(chunk.chunks_exact_mut(m.max(1))) {
+            *slot = row.as_chunks_mut::<4>();
+        }
+        for blk in 0..m / 4 {
             for p in 0..np {
-                let o: &mut [f64] = &mut chunk[p * m + 4 * blk..p * m + 4 * blk + 4];
+                let o = &mut rows[p].0[blk];
                 let (cp, pp, tp) = (&mut cur[p], &mut prev[p], t[p]);
                 for l in 0..4 {
                     o[l] = c * cp[l];
@@ -722,8 +729,8 @@ pub fn shapes_many(c: f64, thetas: &[f64], out: &mut [f64], m: usize) {
             }
         }
         for p in 0..np {
-            for l in 0..m % 4 {
-                chunk[p * m + 4 * full + l] = c * cur[p][l];
+            for (l, o) in rows[p].1.iter_mut().enumerate() {
+                *o = c * cur[p][l];
             }
         }
     }
@@ -815,6 +822,23 @@ mod tests {
             for (k, v) in one.iter().enumerate() {
                 let d = ((k + 1) as f64 * theta).sin();
                 assert!((v - d).abs() < 1e-10, "θ={theta} k={k}: {v} vs {d}");
+            }
+        }
+        // any number of points (more than one pass takes, too) and mode counts with a
+        // remainder: every row the bits of its point alone, and the sines
+        for m in [273, 7, 2] {
+            for np in 1..=17 {
+                let thetas: Vec<f64> = (0..np).map(|p| 0.05 + 0.19 * p as f64).collect();
+                let mut many = vec![0.0; np * m];
+                shapes_many(1.5, &thetas, &mut many, m);
+                for (p, &theta) in thetas.iter().enumerate() {
+                    shapes_into(1.5, theta, &mut one[..m]);
+                    assert_eq!(one[..m], many[p * m..(p + 1) * m], "m={m} np={np} p={p}");
+                    for (k, v) in one[..m].iter().enumerate() {
+                        let d = 1.5 * ((k + 1) as f64 * theta).sin();
+                        assert!((v - d).abs() < 1e-10, "m={m} θ={theta} k={k}: {v} vs {d}");
+                    }
+                }
             }
         }
         // a length that is not a multiple of 4, and fewer than 4 modes

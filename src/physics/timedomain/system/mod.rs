@@ -5,7 +5,7 @@
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 
 use crate::error::{Error, Result};
-use crate::numerics::vector::{axpy, dot, dots};
+use crate::numerics::vector::{axpy_rows, dot, dots};
 use crate::physics::timedomain::config::DIVERGED_M;
 use crate::physics::timedomain::integrate;
 use crate::physics::timedomain::irregularity::{Profile, Stencil};
@@ -187,6 +187,9 @@ pub(super) struct System<'a> {
     /// mode shapes of [`Placed`]).
     dotv: Vec<f64>,
     force: Vec<f64>,
+    /// The points' forces as coefficients of their mode shapes in `qa`: the given force,
+    /// or the contact force with the sign of its action on the rail (downward, `−f`).
+    on_modes: Vec<f64>,
     w_at: Vec<f64>,
     delta: Vec<f64>,
 }
@@ -257,6 +260,7 @@ impl<'a> System<'a> {
             fb: vec![0.0; rail.base_rows()],
             dotv: vec![0.0; np + 1],
             force: vec![0.0; np],
+            on_modes: vec![0.0; np],
             w_at: vec![0.0; np],
             delta: vec![0.0; np],
         }
@@ -410,8 +414,9 @@ impl<'a> System<'a> {
             Loading::Forces(f) => {
                 for (j, &fj) in f.iter().enumerate() {
                     self.force[j] = fj;
-                    axpy(fj, &phi[j * m..(j + 1) * m], &mut self.qa);
+                    self.on_modes[j] = fj;
                 }
+                axpy_rows(&self.on_modes, &phi[..np * m], m, &mut self.qa);
             }
             Loading::Vehicle {
                 bodies, contact, ..
@@ -427,8 +432,10 @@ impl<'a> System<'a> {
                     self.delta[j] = d;
                     self.force[j] = f;
                     fv[W0 + j] += f;
-                    axpy(-f, &phi[j * m..(j + 1) * m], &mut self.qa);
+                    self.on_modes[j] = -f;
                 }
+                // the modes after the contact forces, as one axpy per point in turn would
+                axpy_rows(&self.on_modes, &phi[..np * m], m, &mut self.qa);
                 for (i, fvi) in fv.iter().enumerate() {
                     let mut s = *fvi;
                     for l in 0..NDOF {
