@@ -41,7 +41,9 @@ use crate::design::objective::RobustStats;
 use crate::design::objective::SampleStat;
 use crate::design::objective::Statistic;
 use crate::design::objective::DEFAULT_SAMPLES;
-use crate::design::objective::{stage_cars, worst_over_cars, worst_over_staged};
+use crate::design::objective::{
+    evaluate_sharing_stage, stage_cars, worst_over_cars, worst_over_staged,
+};
 use crate::error::Result;
 use crate::numerics::acoustics::{db_sum, to_db};
 use crate::physics::model::LoadCases;
@@ -525,12 +527,19 @@ impl Robust {
 /// factorisation per frequency) from the one of them with
 /// the most loads, once per sample and car ([`stage_cars`], [`worst_over_staged`]: each
 /// objective's rows of the loads it has; a car whose loads, grid or positions the stage does
-/// not hold computes its own). Every result is [`Objective::evaluate`]'s, bit for bit. An
-/// error names the objective it came from (its index in `objs`).
+/// not hold computes its own). Plain objectives (one car, no samples: every one of `objs`)
+/// share the design's own grid stage the same way ([`evaluate_sharing_stage`]). Every result
+/// is [`Objective::evaluate`]'s, bit for bit. An error names the objective it came from (its
+/// index in `objs`).
 pub fn evaluate_shared(
     objs: &[&Robust],
     model: &Model,
 ) -> std::result::Result<Vec<DesignResult>, (usize, crate::error::Error)> {
+    if objs.iter().all(|o| o.is_plain()) {
+        // one car each, no samples: one grid stage of the design for all of them
+        let evs: Vec<&Evaluator> = objs.iter().map(|o| &o.fleet[0].1).collect();
+        return evaluate_sharing_stage(&evs, model);
+    }
     let mut out: Vec<Option<DesignResult>> = vec![None; objs.len()];
     let mut nominal: Vec<Option<Vec<DesignResult>>> = vec![None; objs.len()];
     // those of `objs` sampled, grouped by shared samples: the group's first member leads

@@ -1,7 +1,8 @@
 //! The worst of one track over the cars and car positions with the pairs that cannot hold it
 //! skipped (`worst_over_cars`): the value and the certified bound of every pair evaluated in
 //! full, bit for bit, on sampled tracks of two cars, with and without load weights, and the
-//! full evaluation where the pruning does not apply.
+//! full evaluation where the pruning does not apply; line types that share grid stages (their
+//! tolerance samples', or the plain objectives' own) give their own results bit for bit.
 
 use sleeper_spacing::design::objective::{
     worst_over_cars, Envelope, Evaluator, PositionLayout, PositionStat,
@@ -179,4 +180,69 @@ fn line_types_sharing_grid_stages_give_their_own_results() {
         shared[0].robust.as_ref().unwrap().samples,
         shared[2].robust.as_ref().unwrap().samples
     );
+}
+
+/// Plain line types of one study (one car, no samples) evaluated together share the design's
+/// own grid stage: the two whose loads the one with AW0–AW3 holds (at other speeds, one with
+/// load weights, one with the mean over positions) take their transfer rows from it; one with
+/// a single position, one on another grid and one without refinement compute their own.
+/// Every result is the objective's own evaluation, field for field and bit for bit.
+#[test]
+fn plain_line_types_sharing_the_grid_stage_give_their_own_results() {
+    use sleeper_spacing::design::robust::{evaluate_shared, Objective, Robust};
+    let mut m = Model::default();
+    m.layout.sleepers = 84;
+    let base = Envelope {
+        positions: 3,
+        ..Envelope::default()
+    };
+    let envs = [
+        Envelope {
+            speeds_kmh: vec![5.0, 25.0],
+            loads: vec!["AW0".into(), "AW1".into()],
+            ..base.clone()
+        },
+        Envelope {
+            speeds_kmh: vec![40.0, 80.0],
+            loads: vec!["AW0".into(), "AW1".into(), "AW2".into(), "AW3".into()],
+            ..base.clone()
+        },
+        Envelope {
+            speeds_kmh: vec![60.0, 120.0],
+            loads: vec!["AW0".into(), "AW2".into()],
+            load_weights: vec![0.6, 0.4],
+            position_stat: PositionStat::Mean,
+            ..base.clone()
+        },
+        Envelope {
+            positions: 1,
+            ..base.clone()
+        },
+        Envelope {
+            df_hz: 2.0,
+            ..base.clone()
+        },
+        Envelope {
+            refine: false,
+            ..base.clone()
+        },
+    ];
+    let objs: Vec<Robust> = envs.iter().map(|e| Robust::new(&m, e).unwrap()).collect();
+    assert!(objs.iter().all(Robust::is_plain));
+    let refs: Vec<&Robust> = objs.iter().collect();
+    let shared = evaluate_shared(&refs, &m).map_err(|(_, e)| e).unwrap();
+    assert_eq!(shared.len(), envs.len());
+    for (o, r) in objs.iter().zip(&shared) {
+        let own = o.evaluate(&m).unwrap();
+        assert_eq!(
+            serde_json::to_string(&own).unwrap(),
+            serde_json::to_string(r).unwrap()
+        );
+        assert_eq!(r.per_position.len(), o.envelope().positions);
+    }
+    // an error names the line type it came from, as each evaluated alone would
+    let mut bad = m.clone();
+    bad.layout.sleepers = 1;
+    let (i, _) = evaluate_shared(&refs, &bad).unwrap_err();
+    assert_eq!(i, 0);
 }

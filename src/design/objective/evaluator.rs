@@ -174,6 +174,30 @@ impl Evaluator {
         track: &Track,
         layout: &PositionLayout,
     ) -> Result<DesignResult> {
+        self.evaluate_track_staged(model, track, layout, None)
+    }
+
+    /// Whether [`Evaluator::evaluate_track_staged`] can take a grid stage computed for
+    /// another envelope on `model` with the car at `layout`: a peak or band statistic (not
+    /// the noise path), refined, with several positions, so that every refined position
+    /// takes a plan of its own and the stage's plan (which holds the other envelope's
+    /// loads) serves only for the transfer rows and the wheel positions.
+    pub(super) fn takes_stage(&self, model: &Model, layout: &PositionLayout) -> bool {
+        self.noise.is_none() && self.env.refine && layout.offsets(model.layout.spacing()).len() > 1
+    }
+
+    /// [`Evaluator::evaluate_track_with`], from a grid stage given (`staged`: the stage
+    /// and this envelope's transfer rows, `rows[p][k·nl + l]` in its load order, e.g.
+    /// [`super::CarStage`]'s rows of another envelope on the same design, grid, car and
+    /// positions) or computed here (`None`, or where [`Evaluator::takes_stage`] is false).
+    /// The same result bit for bit: the rows of a load do not depend on the other loads.
+    pub(super) fn evaluate_track_staged(
+        &self,
+        model: &Model,
+        track: &Track,
+        layout: &PositionLayout,
+        staged: Option<(&GridStage, Vec<Vec<[C64; 4]>>)>,
+    ) -> Result<DesignResult> {
         layout.validate("envelope.")?;
         layout.check_geometry(model, "envelope.")?;
         if let Some(noise) = &self.noise {
@@ -181,7 +205,15 @@ impl Evaluator {
             return self.noise_design(model, track, layout, noise);
         }
         let a = model.layout.spacing();
-        let (stage, t) = self.grid_stage(model, track, layout)?;
+        let own;
+        let (stage, t) = match staged.filter(|_| self.takes_stage(model, layout)) {
+            Some((stage, t)) => (stage, t),
+            None => {
+                let (stage, t) = self.grid_stage(model, track, layout)?;
+                own = stage;
+                (&own, t)
+            }
+        };
         let np = stage.offsets.len();
         let ws = RefCell::new(stage.mc.workspace());
         let mut per_position: Vec<Worst> = Vec::with_capacity(np);
@@ -190,7 +222,7 @@ impl Evaluator {
         let mut worst_idx = 0;
         let mut dense_fallbacks = stage.fallbacks;
         for (p, tp) in t.into_iter().enumerate() {
-            let ((w, g, r), fallbacks) = self.refine_position(model, track, &stage, &ws, p, tp)?;
+            let ((w, g, r), fallbacks) = self.refine_position(model, track, stage, &ws, p, tp)?;
             dense_fallbacks += fallbacks;
             if p == 0 || w.value > per_position[worst_idx].value {
                 worst_idx = p;

@@ -49,7 +49,8 @@ pub use positions::PositionLayout;
 pub use result::{DesignResult, Refinement, RobustStats, SampleSpread, Worst};
 pub use statistic::{PositionStat, SampleStat, Statistic};
 pub use track_worst::{
-    stage_cars, worst_over_cars, worst_over_staged, CarStage, TrackWorst, PRUNE_MARGIN,
+    evaluate_sharing_stage, stage_cars, worst_over_cars, worst_over_staged, CarStage, TrackWorst,
+    PRUNE_MARGIN,
 };
 
 use cubic::Cubic;

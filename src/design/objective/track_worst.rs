@@ -157,6 +157,67 @@ pub fn worst_over_staged(
     refine_pruned(cars, track, &refs, rows)
 }
 
+/// The objectives of the evaluators `evs` (the line types of one study, say) of the design
+/// `model` on its regular track, each [`Evaluator::evaluate`]'s result bit for bit, with one
+/// grid stage shared: the evaluator with the most loads among those that can take a stage
+/// ([`Evaluator::takes_stage`]) computes it, and every other one whose loads, grid and car
+/// positions it holds takes its transfer rows from it ([`CarStage`]; the rows of a load do
+/// not depend on the other loads). Where nothing can be shared, or the model or the donor's
+/// stage fails, each evaluates alone, in order, so an error is the one that evaluation
+/// gives. An error names the evaluator it came from (its index in `evs`).
+pub fn evaluate_sharing_stage(
+    evs: &[&Evaluator],
+    model: &Model,
+) -> std::result::Result<Vec<DesignResult>, (usize, crate::error::Error)> {
+    let alone = || -> std::result::Result<Vec<DesignResult>, (usize, crate::error::Error)> {
+        evs.iter()
+            .enumerate()
+            .map(|(i, ev)| ev.evaluate(model).map_err(|e| (i, e)))
+            .collect()
+    };
+    if evs.len() < 2 || model.layout.validate().is_err() || model.support.validate().is_err() {
+        return alone();
+    }
+    let layouts: Vec<PositionLayout> = evs
+        .iter()
+        .map(|ev| PositionLayout::for_model(model, &ev.env))
+        .collect();
+    let takes: Vec<bool> = evs
+        .iter()
+        .zip(&layouts)
+        .map(|(ev, l)| ev.takes_stage(model, l))
+        .collect();
+    let donor = (0..evs.len())
+        .filter(|&i| takes[i])
+        .max_by_key(|&i| (evs[i].loads.len(), std::cmp::Reverse(i)));
+    let Some(d) = donor else {
+        return alone();
+    };
+    let track = Track::from_model(model);
+    let Some(mut stage) = stage_cars(&[(evs[d], model, &layouts[d])], &track)
+        .ok()
+        .and_then(|mut v| v.pop())
+    else {
+        return alone();
+    };
+    let mut rows: Vec<Option<Vec<Vec<[C64; 4]>>>> = (0..evs.len())
+        .map(|i| {
+            (takes[i] && i != d)
+                .then(|| stage.rows_for(evs[i], model, &layouts[i]))
+                .flatten()
+        })
+        .collect();
+    rows[d] = Some(std::mem::take(&mut stage.rows));
+    evs.iter()
+        .enumerate()
+        .map(|(i, ev)| {
+            let staged = rows[i].take().map(|r| (&stage.stage, r));
+            ev.evaluate_track_staged(model, &track, &layouts[i], staged)
+                .map_err(|e| (i, e))
+        })
+        .collect()
+}
+
 /// The pruned search of [`worst_over_cars`] over the grid stages `stages[c]` and transfer
 /// rows `rows[c][p]` of every car `c`: every pair bounded, refined highest bound first until a
 /// bound, times `1 +` [`PRUNE_MARGIN`], is at most the largest value refined.

@@ -51,8 +51,9 @@ fn case_result(
 
 /// The cases of count `n` of the line types `lines` of one study (`evs[i]` the objective of
 /// `lines[i]`), computed together: line types whose tolerance samples are the same tracks
-/// share their grid stages ([`evaluate_shared`]); each case is [`compute_case`]'s, bit for
-/// bit. An error names its line type (its index in `lines`).
+/// share their grid stages, plain line types the design's own ([`evaluate_shared`]), and the
+/// count's decay rates are computed once; each case is [`compute_case`]'s, bit for bit. An
+/// error names its line type (its index in `lines`).
 pub fn compute_cases(
     s: &ResolvedStudy,
     evs: &[&Robust],
@@ -243,13 +244,20 @@ pub(super) fn compute_missing(
 ) -> Result<()> {
     let evs = evaluators(studies, todo)?;
     // the sampled cases of one count of one study together (their line types may share the
-    // samples' grid stages); every other case alone, saved as soon as it is computed
+    // samples' grid stages), and so the plain ones (one car, no samples: they may share the
+    // design's grid stage, and the count's decay rates are computed once); every other case
+    // alone, saved as soon as it is computed
     let mut groups: BTreeMap<(usize, usize, usize), Vec<&CaseKey>> = BTreeMap::new();
     for (i, k) in todo.iter().enumerate() {
-        let sampled = evs
-            .get(&(k.study, k.line))
-            .is_some_and(Robust::has_sampled_tracks);
-        let alone = if sampled { 0 } else { i + 1 };
+        let together = |r: &Robust| match (r.has_sampled_tracks(), r.is_plain()) {
+            (true, _) => Some(0),
+            (false, true) => Some(1),
+            (false, false) => None,
+        };
+        let alone = match evs.get(&(k.study, k.line)).and_then(together) {
+            Some(g) => g,
+            None => i + 2,
+        };
         groups
             .entry((k.study, k.sleepers, alone))
             .or_default()

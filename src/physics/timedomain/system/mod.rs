@@ -436,12 +436,19 @@ impl<'a> System<'a> {
                 }
                 // the modes after the contact forces, as one axpy per point in turn would
                 axpy_rows(&self.on_modes, &phi[..np * m], m, &mut self.qa);
-                for (i, fvi) in fv.iter().enumerate() {
-                    let mut s = *fvi;
-                    for l in 0..NDOF {
-                        s -= bodies.c[(i, l)] * self.zd[l] + bodies.k[(i, l)] * self.z[l];
+                // `f_i − Σ_l (c_il·ż_l + k_il·z_l)`, l in turn, for every body DOF at once: a
+                // pass per column of the (column-major) matrices, vectorised over the rows,
+                // each row's terms in the order of a row-by-row sum (the same bits)
+                let (c, k) = (bodies.c.as_slice(), bodies.k.as_slice());
+                for l in 0..NDOF {
+                    let (cl, kl) = (&c[l * NDOF..][..NDOF], &k[l * NDOF..][..NDOF]);
+                    let (zdl, zl) = (self.zd[l], self.z[l]);
+                    for ((f, &cil), &kil) in fv.iter_mut().zip(cl).zip(kl) {
+                        *f -= cil * zdl + kil * zl;
                     }
-                    self.za[i] = s / bodies.m[i];
+                }
+                for ((a, &f), &mi) in self.za.iter_mut().zip(&fv).zip(&bodies.m) {
+                    *a = f / mi;
                 }
             }
         }
