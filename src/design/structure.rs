@@ -9,6 +9,8 @@
 //! the sleepers or along the rail, with where it sits. Everything is linear in the wheel load,
 //! so one static solve per position serves every load case.
 
+use std::sync::{Arc, Mutex, MutexGuard};
+
 use serde::{Deserialize, Serialize};
 
 use crate::design::objective::{Envelope, PositionLayout};
@@ -282,6 +284,68 @@ pub fn check(
     loads: &[String],
     speed_kmh: f64,
 ) -> Result<Vec<StructureCheck>> {
+    check_shared(model, env, settings, loads, speed_kmh, None)
+}
+
+/// The static solves of the checks of one design that other checks may share
+/// ([`check_shared`]): one per car position and first load, kept with the positions' layout
+/// and the load's name. Hand one cache only to checks of the same `model` (its count, car
+/// and track).
+#[derive(Default)]
+pub struct StaticSolves {
+    solved: Mutex<Vec<Solved>>,
+}
+
+/// One entry of [`StaticSolves`]: the positions, the first load, the solves.
+type Solved = (PositionLayout, String, Arc<Vec<StaticSolution>>);
+
+impl StaticSolves {
+    fn lock(&self) -> Result<MutexGuard<'_, Vec<Solved>>> {
+        self.solved
+            .lock()
+            .map_err(|_| crate::error::Error::Failure {
+                what: "structural check",
+                detail: "a check sharing the static solves panicked".into(),
+            })
+    }
+
+    /// The solves of `layout` under the load `first`, from the cache or computed (and kept).
+    fn get_or_solve(
+        &self,
+        layout: PositionLayout,
+        first: &str,
+        solve: impl FnOnce() -> Result<Vec<StaticSolution>>,
+    ) -> Result<Arc<Vec<StaticSolution>>> {
+        let find = |v: &[Solved]| {
+            v.iter()
+                .find(|(l, f, _)| *l == layout && f == first)
+                .map(|(_, _, s)| Arc::clone(s))
+        };
+        if let Some(s) = find(&self.lock()?) {
+            return Ok(s);
+        }
+        // solved outside the lock (two checks may solve the same positions at once: the same
+        // bits, the first kept)
+        let s = Arc::new(solve()?);
+        let mut v = self.lock()?;
+        if let Some(kept) = find(&v) {
+            return Ok(kept);
+        }
+        v.push((layout, first.to_string(), Arc::clone(&s)));
+        Ok(s)
+    }
+}
+
+/// [`check`], the static solves taken from `shared` where another check of the same design
+/// made them (the same positions and first load: the same bits), or made here and kept there.
+pub fn check_shared(
+    model: &Model,
+    env: &Envelope,
+    settings: &StructureSettings,
+    loads: &[String],
+    speed_kmh: f64,
+    shared: Option<&StaticSolves>,
+) -> Result<Vec<StructureCheck>> {
     settings.validate("structure.")?;
     if !(speed_kmh.is_finite() && speed_kmh > 0.0 && speed_kmh <= EISENMANN_MAX_SPEED_KMH) {
         return Err(InvalidInput::new(
@@ -300,10 +364,16 @@ pub fn check(
     // one solve per position, for the first load; the others scale
     let first = loads.first().map(String::as_str).unwrap_or("AW0");
     let p0 = model.vehicle.wheel_load_n(model.load(first)?.payload_kg);
-    let sols: Vec<StaticSolution> = offsets
-        .iter()
-        .map(|off| solve_model(model, x_v + off, first))
-        .collect::<Result<_>>()?;
+    let solve = || -> Result<Vec<StaticSolution>> {
+        offsets
+            .iter()
+            .map(|off| solve_model(model, x_v + off, first))
+            .collect()
+    };
+    let sols = match shared {
+        Some(cache) => cache.get_or_solve(layout, first, solve)?,
+        None => Arc::new(solve()?),
+    };
     let phi = eisenmann_factor(
         speed_kmh,
         settings.track_condition,
@@ -315,7 +385,7 @@ pub fn check(
         let p = model.vehicle.wheel_load_n(model.load(name)?.payload_kg);
         let f = p / p0;
         let mut best = [(0.0f64, 0.0f64); 4];
-        for sol in &sols {
+        for sol in sols.iter() {
             let scaled = sol.scaled(f);
             for (b, v) in best.iter_mut().zip(maxima(&scaled, length, settings)) {
                 if v.0 > b.0 {

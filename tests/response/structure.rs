@@ -556,3 +556,67 @@ fn a_structural_limit_binds_the_recommendation() {
         "{none}"
     );
 }
+
+/// Checks of one design that share their static solves (`check_shared`, as the line types of
+/// one study do) give the checks each makes alone, bit for bit: two envelopes at the same
+/// positions with the same first load (other loads, speeds and settings), one with another
+/// first load and one at other positions, each through one cache, in an order that makes the
+/// later ones find the earlier ones' solves.
+#[test]
+fn checks_sharing_their_static_solves_equal_each_alone() {
+    use sleeper_spacing::design::objective::Envelope;
+    use sleeper_spacing::design::structure::{
+        check, check_shared, StaticSolves, StructureSettings,
+    };
+    let mut m = Model::default();
+    m.layout.sleepers = 88;
+    let four = Envelope {
+        positions: 4,
+        ..Envelope::default()
+    };
+    let poor = StructureSettings {
+        track_condition: 0.3,
+        ..StructureSettings::default()
+    };
+    let cases: Vec<(Envelope, StructureSettings, Vec<String>, f64)> = vec![
+        (
+            four.clone(),
+            StructureSettings::default(),
+            vec!["AW0".into(), "AW3".into()],
+            80.0,
+        ),
+        (
+            four.clone(),
+            poor.clone(),
+            vec!["AW0".into(), "AW1".into()],
+            25.0,
+        ),
+        (four.clone(), poor, vec!["AW2".into(), "AW0".into()], 120.0),
+        (
+            Envelope::default(),
+            StructureSettings::default(),
+            vec!["AW0".into()],
+            80.0,
+        ),
+    ];
+    let shared = StaticSolves::default();
+    for (env, st, loads, v) in &cases {
+        let alone = check(&m, env, st, loads, *v).unwrap();
+        let with = check_shared(&m, env, st, loads, *v, Some(&shared)).unwrap();
+        assert_eq!(
+            serde_json::to_string(&alone).unwrap(),
+            serde_json::to_string(&with).unwrap()
+        );
+        assert_eq!(with.len(), loads.len());
+    }
+    // an error of the check itself comes first, as alone
+    let e = check_shared(
+        &m,
+        &four,
+        &StructureSettings::default(),
+        &["AW0".into()],
+        400.0,
+        Some(&shared),
+    );
+    assert!(e.unwrap_err().to_string().contains("speed"));
+}

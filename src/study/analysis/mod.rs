@@ -39,10 +39,11 @@ use crate::study::results::{CaseResult, DecayRow, DecayStatus, LineResult, Study
 use crate::study::spec::ResolvedStudy;
 
 use recommend::{decay_status, recommend, verify};
-use structure::structure_checks;
+use structure::{structure_checks, StudyStatics};
 
 /// Finish a study from its cases (`cases[line][i]` in count order).
 pub fn finish(s: &ResolvedStudy, cases: Vec<Vec<CaseResult>>) -> Result<StudyResults> {
+    let statics = StudyStatics::default();
     let lines = s
         .line_types
         .par_iter()
@@ -64,7 +65,7 @@ pub fn finish(s: &ResolvedStudy, cases: Vec<Vec<CaseResult>>) -> Result<StudyRes
             };
             let verification = verify(s, &sweep, &decay_status)?;
             let counts: Vec<usize> = sweep.rows.iter().map(|r| r.sleepers).collect();
-            let structure = structure_checks(s, line, &counts)?;
+            let structure = structure_checks(s, line, &counts, &statics)?;
             let (recommendation, no_recommendation) = match recommend(
                 line,
                 &sweep,
