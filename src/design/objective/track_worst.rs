@@ -11,6 +11,10 @@
 //! at most that value. A skipped pair's value and certified bound are at most its bound, so
 //! the largest value is the one every pair would give, bit for bit, and the largest
 //! certified bound of the refined pairs bounds every pair (it is at least the largest value).
+//!
+//! A stage serves other envelopes too: the line types of a study take the rows of their loads
+//! from one stage of a tolerance sample ([`worst_over_staged`]) or of the design itself
+//! ([`evaluate_sharing_stage`], plain objectives).
 
 use std::cell::RefCell;
 
