@@ -164,7 +164,7 @@ pub fn worst_over_staged(
 /// The objectives of the evaluators `evs` (the line types of one study, say) of the design
 /// `model` on its regular track, each [`Evaluator::evaluate`]'s result bit for bit, with one
 /// grid stage shared: the evaluator with the most loads among those that can take a stage
-/// ([`Evaluator::takes_stage`]) computes it, and every other one whose loads, grid and car
+/// (a refined peak or band statistic with several car positions) computes it, and every other one whose loads, grid and car
 /// positions it holds takes its transfer rows from it ([`CarStage`]; the rows of a load do
 /// not depend on the other loads). Where nothing can be shared, or the model or the donor's
 /// stage fails, each evaluates alone, in order, so an error is the one that evaluation
