@@ -288,16 +288,16 @@ pub fn check(
 }
 
 /// The static solves of the checks of one design that other checks may share
-/// ([`check_shared`]): one per car position and first load, kept with the positions' layout
-/// and the load's name. Hand one cache only to checks of the same `model` (its count, car
-/// and track).
+/// ([`check_shared`]): one per car position and first load, kept with the design, the
+/// positions' layout and the load's name (a check finds only the solves of its own design,
+/// positions and first load).
 #[derive(Default)]
 pub struct StaticSolves {
     solved: Mutex<Vec<Solved>>,
 }
 
-/// One entry of [`StaticSolves`]: the positions, the first load, the solves.
-type Solved = (PositionLayout, String, Arc<Vec<StaticSolution>>);
+/// One entry of [`StaticSolves`]: the design, the positions, the first load, the solves.
+type Solved = (Model, PositionLayout, String, Arc<Vec<StaticSolution>>);
 
 impl StaticSolves {
     fn lock(&self) -> Result<MutexGuard<'_, Vec<Solved>>> {
@@ -309,17 +309,19 @@ impl StaticSolves {
             })
     }
 
-    /// The solves of `layout` under the load `first`, from the cache or computed (and kept).
+    /// The solves of `model` at `layout` under the load `first`, from the cache or computed
+    /// (and kept).
     fn get_or_solve(
         &self,
+        model: &Model,
         layout: PositionLayout,
         first: &str,
         solve: impl FnOnce() -> Result<Vec<StaticSolution>>,
     ) -> Result<Arc<Vec<StaticSolution>>> {
         let find = |v: &[Solved]| {
             v.iter()
-                .find(|(l, f, _)| *l == layout && f == first)
-                .map(|(_, _, s)| Arc::clone(s))
+                .find(|(m, l, f, _)| *l == layout && f == first && m == model)
+                .map(|(_, _, _, s)| Arc::clone(s))
         };
         if let Some(s) = find(&self.lock()?) {
             return Ok(s);
@@ -331,13 +333,14 @@ impl StaticSolves {
         if let Some(kept) = find(&v) {
             return Ok(kept);
         }
-        v.push((layout, first.to_string(), Arc::clone(&s)));
+        v.push((model.clone(), layout, first.to_string(), Arc::clone(&s)));
         Ok(s)
     }
 }
 
 /// [`check`], the static solves taken from `shared` where another check of the same design
-/// made them (the same positions and first load: the same bits), or made here and kept there.
+/// made them (the same design, positions and first load: the same bits), or made here and
+/// kept there.
 pub fn check_shared(
     model: &Model,
     env: &Envelope,
@@ -371,7 +374,7 @@ pub fn check_shared(
             .collect()
     };
     let sols = match shared {
-        Some(cache) => cache.get_or_solve(layout, first, solve)?,
+        Some(cache) => cache.get_or_solve(model, layout, first, solve)?,
         None => Arc::new(solve()?),
     };
     let phi = eisenmann_factor(

@@ -561,7 +561,7 @@ fn a_structural_limit_binds_the_recommendation() {
 /// one study do) give the checks each makes alone, bit for bit: two envelopes at the same
 /// positions with the same first load (other loads, speeds and settings), one with another
 /// first load and one at other positions, each through one cache, in an order that makes the
-/// later ones find the earlier ones' solves.
+/// later ones find the earlier ones' solves; another design through the same cache.
 #[test]
 fn checks_sharing_their_static_solves_equal_each_alone() {
     use sleeper_spacing::design::objective::Envelope;
@@ -609,6 +609,31 @@ fn checks_sharing_their_static_solves_equal_each_alone() {
         );
         assert_eq!(with.len(), loads.len());
     }
+    // another design through the same cache finds none of the first design's solves
+    let mut other = m.clone();
+    other.layout.sleepers = 90;
+    let alone = check(
+        &other,
+        &four,
+        &StructureSettings::default(),
+        &["AW0".into()],
+        80.0,
+    )
+    .unwrap();
+    let with = check_shared(
+        &other,
+        &four,
+        &StructureSettings::default(),
+        &["AW0".into()],
+        80.0,
+        Some(&shared),
+    )
+    .unwrap();
+    assert_eq!(
+        serde_json::to_string(&alone).unwrap(),
+        serde_json::to_string(&with).unwrap()
+    );
+    assert_eq!(with[0].sleepers, 90);
     // an error of the check itself comes first, as alone
     let e = check_shared(
         &m,
