@@ -287,10 +287,9 @@ pub fn check(
     check_shared(model, env, settings, loads, speed_kmh, None)
 }
 
-/// The static solves of the checks of one design that other checks may share
-/// ([`check_shared`]): one per car position and first load, kept with the design, the
-/// positions' layout and the load's name (a check finds only the solves of its own design,
-/// positions and first load).
+/// The static solves that structural checks may share ([`check_shared`]): one per car
+/// position and first load, kept with the design, the positions' layout and the load's name
+/// (a check finds only the solves of its own design, positions and first load).
 #[derive(Default)]
 pub struct StaticSolves {
     solved: Mutex<Vec<Solved>>,

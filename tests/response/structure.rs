@@ -600,38 +600,28 @@ fn checks_sharing_their_static_solves_equal_each_alone() {
         ),
     ];
     let shared = StaticSolves::default();
-    for (env, st, loads, v) in &cases {
-        let alone = check(&m, env, st, loads, *v).unwrap();
-        let with = check_shared(&m, env, st, loads, *v, Some(&shared)).unwrap();
+    // the check through the cache equals the check alone, field for field and bit for bit
+    let same = |m: &Model, env: &Envelope, st: &StructureSettings, loads: &[String], v: f64| {
+        let alone = check(m, env, st, loads, v).unwrap();
+        let with = check_shared(m, env, st, loads, v, Some(&shared)).unwrap();
         assert_eq!(
             serde_json::to_string(&alone).unwrap(),
             serde_json::to_string(&with).unwrap()
         );
-        assert_eq!(with.len(), loads.len());
+        with
+    };
+    for (env, st, loads, v) in &cases {
+        assert_eq!(same(&m, env, st, loads, *v).len(), loads.len());
     }
     // another design through the same cache finds none of the first design's solves
     let mut other = m.clone();
     other.layout.sleepers = 90;
-    let alone = check(
+    let with = same(
         &other,
         &four,
         &StructureSettings::default(),
         &["AW0".into()],
         80.0,
-    )
-    .unwrap();
-    let with = check_shared(
-        &other,
-        &four,
-        &StructureSettings::default(),
-        &["AW0".into()],
-        80.0,
-        Some(&shared),
-    )
-    .unwrap();
-    assert_eq!(
-        serde_json::to_string(&alone).unwrap(),
-        serde_json::to_string(&with).unwrap()
     );
     assert_eq!(with[0].sleepers, 90);
     // an error of the check itself comes first, as alone

@@ -164,9 +164,9 @@ pub fn worst_over_staged(
 /// The objectives of the evaluators `evs` (the line types of one study, say) of the design
 /// `model` on its regular track, each [`Evaluator::evaluate`]'s result bit for bit, with one
 /// grid stage shared: the evaluator with the most loads among those that can take a stage
-/// (a refined peak or band statistic with several car positions) computes it, and every other one whose loads, grid and car
-/// positions it holds takes its transfer rows from it ([`CarStage`]; the rows of a load do
-/// not depend on the other loads). Where nothing can be shared, or the model or the donor's
+/// (a refined peak or band statistic with several car positions) computes it, and every
+/// other one whose loads, grid and car positions it holds takes its transfer rows from it
+/// ([`CarStage`]; the rows of a load do not depend on the other loads). Where nothing can be shared, or the model or the donor's
 /// stage fails, each evaluates alone, in order, so an error is the one that evaluation
 /// gives. An error names the evaluator it came from (its index in `evs`).
 pub fn evaluate_sharing_stage(
@@ -269,11 +269,9 @@ fn refine_pruned(
 /// plan of its own, never the stage's: a shared stage's plan holds another envelope's loads).
 fn prunable(cars: &[(&Evaluator, &Model, &PositionLayout)]) -> bool {
     cars.iter().all(|(ev, m, layout)| {
-        ev.noise.is_none()
+        ev.takes_stage(m, layout)
             && ev.env.position_stat == PositionStat::Worst
             && ev.env.why_not_certified(m).is_none()
-            && ev.env.refine
-            && layout.offsets(m.layout.spacing()).len() > 1
     })
 }
 

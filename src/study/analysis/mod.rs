@@ -33,17 +33,18 @@ use rayon::prelude::*;
 use crate::design::decay::eq9_decay;
 use crate::design::robust::Robust;
 use crate::design::search::{assemble, refine_best};
+use crate::design::structure::StaticSolves;
 use crate::error::Result;
 use crate::physics::coupled::Coupled;
 use crate::study::results::{CaseResult, DecayRow, DecayStatus, LineResult, StudyResults};
 use crate::study::spec::ResolvedStudy;
 
 use recommend::{decay_status, recommend, verify};
-use structure::{structure_checks, StudyStatics};
+use structure::structure_checks;
 
 /// Finish a study from its cases (`cases[line][i]` in count order).
 pub fn finish(s: &ResolvedStudy, cases: Vec<Vec<CaseResult>>) -> Result<StudyResults> {
-    let statics = StudyStatics::default();
+    let statics = StaticSolves::default();
     let lines = s
         .line_types
         .par_iter()

@@ -2,13 +2,10 @@
 //! the rail seat load, the ballast pressure and the rail bending stress against the limits,
 //! and the sentences the recommendation quotes from them.
 
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex};
-
 use rayon::prelude::*;
 
 use crate::design::structure::{check_shared, StaticSolves};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::study::results::CountStructure;
 use crate::study::spec::{ResolvedLineType, ResolvedStudy};
 
@@ -91,34 +88,16 @@ pub(super) fn no_count_within_limits(structure: &[CountStructure]) -> String {
     }
 }
 
-/// The static solves of one study's structural checks, one cache per design (count and car)
-/// for all its line types ([`StaticSolves`]: the line types that stand the same car at the
-/// same positions under the same first load share them).
-#[derive(Default)]
-pub(super) struct StudyStatics {
-    designs: Mutex<HashMap<(usize, String), Arc<StaticSolves>>>,
-}
-
-impl StudyStatics {
-    /// The cache of count `n` with car `car` ("" the model's own).
-    fn of(&self, n: usize, car: &str) -> Result<Arc<StaticSolves>> {
-        let mut d = self.designs.lock().map_err(|_| Error::Failure {
-            what: "structural check",
-            detail: "a check sharing the static solves panicked".into(),
-        })?;
-        Ok(Arc::clone(d.entry((n, car.to_string())).or_default()))
-    }
-}
-
 /// The structural check of every count of a line type (empty without `[structure]`): the
 /// model's car, or every car of the envelope's fleet, under every load case of the envelope,
-/// the design value at the envelope's top speed. The static solves come from `statics` where
-/// another line type of the study made them.
+/// the design value at the envelope's top speed. The static solves come from `statics`, one
+/// cache for the study's line types, where another line type made them (the same design,
+/// positions and first load).
 pub(super) fn structure_checks(
     s: &ResolvedStudy,
     line: &ResolvedLineType,
     counts: &[usize],
-    statics: &StudyStatics,
+    statics: &StaticSolves,
 ) -> Result<Vec<CountStructure>> {
     let Some(st) = &line.structure else {
         return Ok(Vec::new());
@@ -138,8 +117,7 @@ pub(super) fn structure_checks(
                 } else {
                     env.loads.clone()
                 };
-                let shared = statics.of(n, car)?;
-                let mut c = check_shared(&m, env, st, &loads, top, Some(&shared))?;
+                let mut c = check_shared(&m, env, st, &loads, top, Some(statics))?;
                 if !car.is_empty() {
                     for ch in &mut c {
                         ch.load = format!("{} ({car})", ch.load);

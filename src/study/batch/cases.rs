@@ -247,13 +247,13 @@ pub(super) fn compute_missing(
     // samples' grid stages), and so the plain ones (one car, no samples: they may share the
     // design's grid stage, and the count's decay rates are computed once); every other case
     // alone, saved as soon as it is computed
+    let together = |r: &Robust| match (r.has_sampled_tracks(), r.is_plain()) {
+        (true, _) => Some(0),
+        (false, true) => Some(1),
+        (false, false) => None,
+    };
     let mut groups: BTreeMap<(usize, usize, usize), Vec<&CaseKey>> = BTreeMap::new();
     for (i, k) in todo.iter().enumerate() {
-        let together = |r: &Robust| match (r.has_sampled_tracks(), r.is_plain()) {
-            (true, _) => Some(0),
-            (false, true) => Some(1),
-            (false, false) => None,
-        };
         let alone = match evs.get(&(k.study, k.line)).and_then(together) {
             Some(g) => g,
             None => i + 2,

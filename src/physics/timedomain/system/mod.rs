@@ -187,8 +187,8 @@ pub(super) struct System<'a> {
     /// mode shapes of [`Placed`]).
     dotv: Vec<f64>,
     force: Vec<f64>,
-    /// The points' forces as coefficients of their mode shapes in `qa`: the given force,
-    /// or the contact force with the sign of its action on the rail (downward, `−f`).
+    /// The contact forces as coefficients of the points' mode shapes in `qa`: `−f`, the
+    /// sign of their action on the rail (downward).
     on_modes: Vec<f64>,
     w_at: Vec<f64>,
     delta: Vec<f64>,
@@ -412,11 +412,8 @@ impl<'a> System<'a> {
         self.w_at.copy_from_slice(&self.dotv[..np]);
         match &self.loading {
             Loading::Forces(f) => {
-                for (j, &fj) in f.iter().enumerate() {
-                    self.force[j] = fj;
-                    self.on_modes[j] = fj;
-                }
-                axpy_rows(&self.on_modes, &phi[..np * m], m, &mut self.qa);
+                self.force[..f.len()].copy_from_slice(f);
+                axpy_rows(f, &phi[..f.len() * m], m, &mut self.qa);
             }
             Loading::Vehicle {
                 bodies, contact, ..
